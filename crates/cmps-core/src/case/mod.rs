@@ -1,0 +1,383 @@
+//! Case files: reading TOML, applying `key.path=value` overrides, and validating values.
+
+mod schema;
+
+pub use schema::*;
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// One problem found by [`Case::problems`]: the key path and what is wrong with it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    pub key: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "`{}`: {}", self.key, self.message)
+    }
+}
+
+impl Case {
+    /// Parses TOML text. Syntax errors, unknown keys and wrong types name the line.
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let case: Case = toml::from_str(text).map_err(parse_error)?;
+        case.check()?;
+        Ok(case)
+    }
+
+    /// Reads and parses a case file.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+        Self::from_toml_str(&text).map_err(|e| match e {
+            Error::Parse { message } => Error::Parse { message: format!("{}: {message}", path.display()) },
+            other => other,
+        })
+    }
+
+    /// Parses TOML text after applying overrides `(key.path, value)`, where value is TOML
+    /// (`0.002`, `"cmps"`, `[0, -9.81]`) or, failing that, a bare string.
+    pub fn from_toml_str_with_overrides(text: &str, overrides: &[(String, String)]) -> Result<Self> {
+        let mut table = parse_table(text)?;
+        for (key, value) in overrides {
+            set_key(&mut table, key, value)?;
+        }
+        Self::from_table(table)
+    }
+
+    /// This case with overrides applied (round trip through TOML, so the same checks apply).
+    pub fn with_overrides(&self, overrides: &[(String, String)]) -> Result<Self> {
+        Self::from_toml_str_with_overrides(&self.to_toml(), overrides)
+    }
+
+    fn from_table(table: toml::Table) -> Result<Self> {
+        let case: Case = toml::Value::Table(table).try_into().map_err(parse_error)?;
+        case.check()?;
+        Ok(case)
+    }
+
+    /// The case as TOML with every default written out.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# could not serialise the case: {e}\n"))
+    }
+
+    /// The first problem, as an error.
+    pub fn check(&self) -> Result<()> {
+        match self.problems().into_iter().next() {
+            Some(p) => Err(Error::Case { key: p.key, message: p.message }),
+            None => Ok(()),
+        }
+    }
+
+    /// Every value problem in the case (empty if it is valid).
+    pub fn problems(&self) -> Vec<Problem> {
+        let mut v = Validator { problems: Vec::new(), dimension: self.domain.dimension };
+        v.validate(self);
+        v.problems
+    }
+
+    /// The largest radius of the method, in metres.
+    pub fn largest_radius(&self) -> f64 {
+        let m = &self.method;
+        m.radius_number_density.max(m.radius_gradient).max(m.radius_laplacian) * self.particles.spacing
+    }
+}
+
+fn parse_table(text: &str) -> Result<toml::Table> {
+    text.parse::<toml::Table>().map_err(parse_error)
+}
+
+fn parse_error(e: toml::de::Error) -> Error {
+    Error::Parse { message: e.to_string().trim_end().to_string() }
+}
+
+/// Sets `key` (dotted, with integer segments indexing arrays) to `value` in `table`.
+fn set_key(table: &mut toml::Table, key: &str, value: &str) -> Result<()> {
+    let parsed: toml::Value = format!("v = {value}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(value.to_string()));
+    let segments: Vec<&str> = key.split('.').collect();
+    if segments.iter().any(|s| s.is_empty()) {
+        return Err(Error::case(key, "override key has an empty segment"));
+    }
+    let mut root = toml::Value::Table(std::mem::take(table));
+    let result = set_in(&mut root, &segments, parsed, key);
+    if let toml::Value::Table(t) = root {
+        *table = t;
+    }
+    result
+}
+
+fn set_in(node: &mut toml::Value, segments: &[&str], new: toml::Value, key: &str) -> Result<()> {
+    let Some((head, rest)) = segments.split_first() else {
+        *node = new;
+        return Ok(());
+    };
+    let child = match node {
+        toml::Value::Table(t) => t
+            .entry((*head).to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new())),
+        toml::Value::Array(a) => {
+            let index: usize = head
+                .parse()
+                .map_err(|_| Error::case(key, format!("`{head}` indexes an array: use a number")))?;
+            let len = a.len();
+            a.get_mut(index)
+                .ok_or_else(|| Error::case(key, format!("index {index} is past the array's {len} items")))?
+        }
+        _ => return Err(Error::case(key, format!("`{head}` is inside a value that is not a table"))),
+    };
+    set_in(child, rest, new, key)
+}
+
+struct Validator {
+    problems: Vec<Problem>,
+    dimension: usize,
+}
+
+impl Validator {
+    fn problem(&mut self, key: impl Into<String>, message: impl Into<String>) {
+        self.problems.push(Problem { key: key.into(), message: message.into() });
+    }
+
+    fn positive(&mut self, key: &str, value: f64) {
+        if !(value.is_finite() && value > 0.0) {
+            self.problem(key, format!("must be a positive number, got {value}"));
+        }
+    }
+
+    fn non_negative(&mut self, key: &str, value: f64) {
+        if !(value.is_finite() && value >= 0.0) {
+            self.problem(key, format!("must be zero or positive, got {value}"));
+        }
+    }
+
+    fn vector(&mut self, key: &str, value: &[f64]) -> bool {
+        if value.len() != self.dimension {
+            self.problem(key, format!("has {} components but domain.dimension is {}", value.len(), self.dimension));
+            return false;
+        }
+        if let Some(bad) = value.iter().find(|x| !x.is_finite()) {
+            self.problem(key, format!("has a component that is not finite ({bad})"));
+            return false;
+        }
+        true
+    }
+
+    fn validate(&mut self, case: &Case) {
+        if case.schema_version != SCHEMA_VERSION {
+            self.problem("schema_version", format!("must be {SCHEMA_VERSION}, got {}", case.schema_version));
+        }
+        let d = self.dimension;
+        if d != 2 && d != 3 {
+            self.problem("domain.dimension", format!("must be 2 or 3, got {d}"));
+            return;
+        }
+        let l0 = case.particles.spacing;
+        self.positive("particles.spacing", l0);
+        let domain_ok = self.vector("domain.min", &case.domain.min) & self.vector("domain.max", &case.domain.max);
+        if domain_ok {
+            for k in 0..d {
+                if case.domain.max[k] <= case.domain.min[k] {
+                    self.problem("domain.max", format!("component {k} ({}) must exceed domain.min ({})", case.domain.max[k], case.domain.min[k]));
+                }
+            }
+        }
+        for (n, axis) in case.domain.periodic.iter().enumerate() {
+            let k = axis.index();
+            if k >= d {
+                self.problem(format!("domain.periodic[{n}]"), format!("axis {axis:?} does not exist in {d}D"));
+            } else if domain_ok && l0 > 0.0 {
+                let period = case.domain.max[k] - case.domain.min[k];
+                if period < 2.0 * case.largest_radius() {
+                    self.problem("domain.periodic", format!("the period along {axis:?} ({period} m) must be at least twice the largest radius ({} m)", case.largest_radius()));
+                }
+            }
+        }
+        let f = &case.fluid;
+        self.positive("fluid.density", f.density);
+        self.non_negative("fluid.kinematic_viscosity", f.kinematic_viscosity);
+        if !f.gravity.is_empty() {
+            self.vector("fluid.gravity", &f.gravity);
+        }
+        if f.region.is_empty() {
+            self.problem("fluid.region", "at least one [[fluid.region]] is needed");
+        }
+        for (n, region) in f.region.iter().enumerate() {
+            let key = format!("fluid.region[{n}]");
+            let (velocity, gradient) = match region {
+                Region::Box { min, max, velocity, velocity_gradient } => {
+                    if self.vector(&format!("{key}.min"), min) && self.vector(&format!("{key}.max"), max) {
+                        if (0..d).any(|k| max[k] - min[k] < l0) {
+                            self.problem(format!("{key}.max"), format!("the box is thinner than one spacing ({l0} m) along some axis: it would hold no particle"));
+                        }
+                        if domain_ok && (0..d).any(|k| min[k] < case.domain.min[k] || max[k] > case.domain.max[k]) {
+                            self.problem(key.clone(), "the box is not inside the domain");
+                        }
+                    }
+                    (velocity, velocity_gradient)
+                }
+                Region::Circle { center, radius, velocity, velocity_gradient } => {
+                    self.positive(&format!("{key}.radius"), *radius);
+                    if *radius < l0 {
+                        self.problem(format!("{key}.radius"), format!("radius {radius} m is smaller than the spacing {l0} m"));
+                    }
+                    if self.vector(&format!("{key}.center"), center)
+                        && domain_ok
+                        && (0..d).any(|k| center[k] - radius < case.domain.min[k] || center[k] + radius > case.domain.max[k])
+                    {
+                        self.problem(key.clone(), "the circle is not inside the domain");
+                    }
+                    (velocity, velocity_gradient)
+                }
+            };
+            if let Some(v) = velocity {
+                self.vector(&format!("{key}.velocity"), v);
+            }
+            if let Some(g) = gradient {
+                if g.len() != d {
+                    self.problem(format!("{key}.velocity_gradient"), format!("must have {d} rows, got {}", g.len()));
+                }
+                for (r, row) in g.iter().enumerate() {
+                    self.vector(&format!("{key}.velocity_gradient[{r}]"), row);
+                }
+            }
+        }
+        for (n, wall) in case.wall.iter().enumerate() {
+            let key = format!("wall[{n}]");
+            match (&wall.polyline, &wall.tank) {
+                (Some(_), Some(_)) | (None, None) => self.problem(key.clone(), "give exactly one of `polyline` or `tank`"),
+                (Some(points), None) => {
+                    if d != 2 {
+                        self.problem(format!("{key}.polyline"), "polylines are 2D walls: use `tank` in 3D");
+                    }
+                    if points.len() < 2 {
+                        self.problem(format!("{key}.polyline"), format!("needs at least two points, got {}", points.len()));
+                    }
+                    for (p, point) in points.iter().enumerate() {
+                        self.vector(&format!("{key}.polyline[{p}]"), point);
+                    }
+                    if points.len() >= 2 && points.iter().all(|p| p.len() == d) {
+                        for s in 1..points.len() {
+                            let length: f64 = (0..d).map(|k| (points[s][k] - points[s - 1][k]).powi(2)).sum::<f64>().sqrt();
+                            if length == 0.0 {
+                                self.problem(format!("{key}.polyline[{s}]"), "repeats the previous point (zero-length segment)");
+                            }
+                        }
+                    }
+                }
+                (None, Some(tank)) => {
+                    if self.vector(&format!("{key}.tank.min"), &tank.min) && self.vector(&format!("{key}.tank.max"), &tank.max) && (0..d).any(|k| tank.max[k] <= tank.min[k]) {
+                        self.problem(format!("{key}.tank.max"), "must exceed tank.min along every axis");
+                    }
+                }
+            }
+            if wall.wall_layers == 0 {
+                self.problem(format!("{key}.wall_layers"), "must be at least 1");
+            }
+        }
+        let m = &case.method;
+        for (key, r) in [
+            ("method.radius_number_density", m.radius_number_density),
+            ("method.radius_gradient", m.radius_gradient),
+            ("method.radius_laplacian", m.radius_laplacian),
+        ] {
+            if !(r.is_finite() && r > 1.0) {
+                self.problem(key, format!("must exceed 1 (it is in units of the spacing), got {r}"));
+            }
+        }
+        if !(m.surface_threshold > 0.0 && m.surface_threshold < 1.0) {
+            self.problem("method.surface_threshold", format!("must be in (0, 1), got {}", m.surface_threshold));
+        }
+        if !(m.source_relaxation > 0.0 && m.source_relaxation <= 1.0) {
+            self.problem("method.source_relaxation", format!("must be in (0, 1], got {}", m.source_relaxation));
+        }
+        self.non_negative("method.compressibility", m.compressibility);
+        if !(m.collision_distance >= 0.0 && m.collision_distance < 1.0) {
+            self.problem("method.collision_distance", format!("must be in [0, 1) (units of the spacing), got {}", m.collision_distance));
+        }
+        if !(0.0..=1.0).contains(&m.collision_restitution) {
+            self.problem("method.collision_restitution", format!("must be in [0, 1], got {}", m.collision_restitution));
+        }
+        let t = &case.time;
+        self.non_negative("time.end", t.end);
+        self.positive("time.courant", t.courant);
+        self.positive("time.dt_max", t.dt_max);
+        self.positive("time.dt_min", t.dt_min);
+        self.positive("time.diffusion_number", t.diffusion_number);
+        if t.dt_min > t.dt_max {
+            self.problem("time.dt_min", format!("({}) exceeds time.dt_max ({})", t.dt_min, t.dt_max));
+        }
+        let s = &case.solver;
+        self.positive("solver.tolerance", s.tolerance);
+        self.non_negative("solver.absolute_tolerance", s.absolute_tolerance);
+        if s.max_iterations == 0 {
+            self.problem("solver.max_iterations", "must be at least 1");
+        }
+        self.positive("output.interval", case.output.interval);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+schema_version = 1
+[domain]
+dimension = 2
+min = [0.0, 0.0]
+max = [1.0, 1.0]
+[particles]
+spacing = 0.05
+[fluid]
+gravity = [0.0, -9.81]
+[[fluid.region]]
+shape = "box"
+min = [0.0, 0.0]
+max = [0.5, 0.5]
+[time]
+end = 0.1
+"#;
+
+    #[test]
+    fn defaults_fill_in_and_round_trip() {
+        let case = Case::from_toml_str(MINIMAL).unwrap();
+        assert_eq!(case.method.radius_laplacian, 3.1);
+        assert_eq!(case.solver.max_iterations, 5000);
+        let again = Case::from_toml_str(&case.to_toml()).unwrap();
+        assert_eq!(case, again);
+    }
+
+    #[test]
+    fn overrides_reach_nested_keys_and_array_items() {
+        let overrides = [
+            ("particles.spacing".to_string(), "0.025".to_string()),
+            ("method.pressure_gradient".to_string(), "cmps".to_string()),
+            ("fluid.region.0.max".to_string(), "[0.4, 0.3]".to_string()),
+        ];
+        let case = Case::from_toml_str_with_overrides(MINIMAL, &overrides).unwrap();
+        assert_eq!(case.particles.spacing, 0.025);
+        assert_eq!(case.method.pressure_gradient, PressureGradientKind::Cmps);
+        match &case.fluid.region[0] {
+            Region::Box { max, .. } => assert_eq!(max, &vec![0.4, 0.3]),
+            other => panic!("unexpected region {other:?}"),
+        }
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_are_named() {
+        let err = Case::from_toml_str(&MINIMAL.replace("[time]", "[time]\nfinish = 2.0")).unwrap_err();
+        assert!(err.to_string().contains("finish"), "{err}");
+        let err = Case::from_toml_str(&MINIMAL.replace("spacing = 0.05", "spacing = -1.0")).unwrap_err();
+        assert!(err.to_string().contains("particles.spacing"), "{err}");
+        let err = Case::from_toml_str(&MINIMAL.replace("gravity = [0.0, -9.81]", "gravity = [0.0, -9.81, 0.0]")).unwrap_err();
+        assert!(err.to_string().contains("fluid.gravity"), "{err}");
+    }
+}

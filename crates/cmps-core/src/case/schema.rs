@@ -1,0 +1,392 @@
+//! The case file schema: every key, its unit and its default, in one place.
+//!
+//! Vectors are TOML arrays whose length must equal `domain.dimension`. Enumerations are
+//! lower-case strings. Unknown keys are errors.
+
+use serde::{Deserialize, Serialize};
+
+/// The schema version this build reads.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// A whole case file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    /// Must be 1.
+    pub schema_version: u32,
+    #[serde(default)]
+    pub meta: Meta,
+    pub domain: Domain,
+    pub particles: ParticleSpacing,
+    pub fluid: Fluid,
+    /// Walls: polylines (2D) or open-top tanks (2D and 3D). Default: none.
+    #[serde(default)]
+    pub wall: Vec<Wall>,
+    #[serde(default)]
+    pub method: Method,
+    pub time: Time,
+    #[serde(default)]
+    pub solver: Solver,
+    #[serde(default)]
+    pub output: Output,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Meta {
+    /// Default "case".
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// Default "".
+    #[serde(default)]
+    pub description: String,
+}
+
+impl Default for Meta {
+    fn default() -> Self {
+        Self { name: default_name(), description: String::new() }
+    }
+}
+
+fn default_name() -> String {
+    "case".into()
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// 2 or 3.
+    pub dimension: usize,
+    /// Lower corner [m]. Particles leaving the box along a bounded axis are removed and counted.
+    pub min: Vec<f64>,
+    /// Upper corner [m].
+    pub max: Vec<f64>,
+    /// Axes along which the box is periodic, e.g. `["x"]`. Default: none.
+    #[serde(default)]
+    pub periodic: Vec<Axis>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+impl Axis {
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleSpacing {
+    /// Initial particle spacing l0 [m].
+    pub spacing: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    /// ρ [kg/m³]. Default 1000.
+    #[serde(default = "default_density")]
+    pub density: f64,
+    /// ν [m²/s]. Default 1.0e-6 (water at 20 °C).
+    #[serde(default = "default_viscosity")]
+    pub kinematic_viscosity: f64,
+    /// g [m/s²]. Default: zero.
+    #[serde(default)]
+    pub gravity: Vec<f64>,
+    /// Regions filled with fluid on the l0 lattice. At least one.
+    #[serde(default)]
+    pub region: Vec<Region>,
+}
+
+fn default_density() -> f64 {
+    1000.0
+}
+fn default_viscosity() -> f64 {
+    1.0e-6
+}
+
+/// A fluid region. Its initial velocity is u = velocity + G·(x − c), with c the centre of the
+/// circle or of the box.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "shape", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Region {
+    /// Lattice points min + (k + ½)·l0 inside [min, max] [m].
+    Box {
+        min: Vec<f64>,
+        max: Vec<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        velocity: Option<Vec<f64>>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        velocity_gradient: Option<Vec<Vec<f64>>>,
+    },
+    /// Lattice points center + k·l0 with |x − center| < radius (a sphere in 3D) [m].
+    Circle {
+        center: Vec<f64>,
+        radius: f64,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        velocity: Option<Vec<f64>>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        velocity_gradient: Option<Vec<Vec<f64>>>,
+    },
+}
+
+/// A wall: give exactly one of `polyline` (2D) or `tank` (2D or 3D).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wall {
+    /// Vertices [m] of the wall surface, in order (2D). Wall particles sit l0/2 behind it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polyline: Option<Vec<Vec<f64>>>,
+    /// Side of the polyline's direction of travel that faces the fluid. Default "left".
+    #[serde(default)]
+    pub fluid_side: Side,
+    /// An open-top box whose inner surface is the wall (top = max along the last axis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tank: Option<Tank>,
+    /// Layers of wall particles (solved in the PPE). Default 1.
+    #[serde(default = "default_wall_layers")]
+    pub wall_layers: usize,
+    /// Layers of dummy particles behind them. Default 3 (covers r_e = 3.1 l0 seen from the wall layer).
+    #[serde(default = "default_dummy_layers")]
+    pub dummy_layers: usize,
+}
+
+fn default_wall_layers() -> usize {
+    1
+}
+fn default_dummy_layers() -> usize {
+    3
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Side {
+    #[default]
+    Left,
+    Right,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tank {
+    /// Inner lower corner [m].
+    pub min: Vec<f64>,
+    /// Inner upper corner [m]; the tank is open at max along the last axis.
+    pub max: Vec<f64>,
+}
+
+/// Operator choices and their parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Method {
+    /// "mps" (eq 6) or "cmps" (eq 25). Default "mps".
+    #[serde(default)]
+    pub pressure_gradient: PressureGradientKind,
+    /// "laplacian" (eq 4) or "none". Default "laplacian".
+    #[serde(default)]
+    pub viscosity: ViscosityKind,
+    /// Radius of the number density, × l0. Default 2.1.
+    #[serde(default = "default_radius_small")]
+    pub radius_number_density: f64,
+    /// Radius of the pressure gradient, × l0. Default 2.1.
+    #[serde(default = "default_radius_small")]
+    pub radius_gradient: f64,
+    /// Radius of the Laplacian (viscosity and PPE), × l0. Default 3.1.
+    #[serde(default = "default_radius_laplacian")]
+    pub radius_laplacian: f64,
+    /// β: a particle with n* < β·n0 is on the free surface (p = 0). Default 0.97.
+    #[serde(default = "default_surface_threshold")]
+    pub surface_threshold: f64,
+    /// γ ∈ (0, 1]: relaxation of the PPE source term. Default 0.2 (the MPS textbook).
+    #[serde(default = "default_source_relaxation")]
+    pub source_relaxation: f64,
+    /// Artificial compressibility α [1/Pa] adding ρα/Δt² to the PPE diagonal. Default 0.45e-9
+    /// (the MPS textbook). 0 disables it.
+    #[serde(default = "default_compressibility")]
+    pub compressibility: f64,
+    /// Set negative pressures to zero after the solve. Default true (the MPS textbook).
+    #[serde(default = "default_true")]
+    pub clamp_negative_pressure: bool,
+    /// Collision guard distance, × l0: pairs approaching closer exchange an impulse. 0 disables.
+    /// Default 0.5.
+    #[serde(default = "default_collision_distance")]
+    pub collision_distance: f64,
+    /// Restitution coefficient of the collision guard. Default 0.2.
+    #[serde(default = "default_collision_restitution")]
+    pub collision_restitution: f64,
+}
+
+impl Default for Method {
+    fn default() -> Self {
+        Self {
+            pressure_gradient: PressureGradientKind::default(),
+            viscosity: ViscosityKind::default(),
+            radius_number_density: default_radius_small(),
+            radius_gradient: default_radius_small(),
+            radius_laplacian: default_radius_laplacian(),
+            surface_threshold: default_surface_threshold(),
+            source_relaxation: default_source_relaxation(),
+            compressibility: default_compressibility(),
+            clamp_negative_pressure: true,
+            collision_distance: default_collision_distance(),
+            collision_restitution: default_collision_restitution(),
+        }
+    }
+}
+
+fn default_radius_small() -> f64 {
+    2.1
+}
+fn default_radius_laplacian() -> f64 {
+    3.1
+}
+fn default_surface_threshold() -> f64 {
+    0.97
+}
+fn default_source_relaxation() -> f64 {
+    0.2
+}
+fn default_compressibility() -> f64 {
+    0.45e-9
+}
+fn default_true() -> bool {
+    true
+}
+fn default_collision_distance() -> f64 {
+    0.5
+}
+fn default_collision_restitution() -> f64 {
+    0.2
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PressureGradientKind {
+    /// Koshizuka et al. 1998, paper eq 6.
+    #[default]
+    Mps,
+    /// Khayyer & Gotoh 2008, paper eq 25.
+    Cmps,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ViscosityKind {
+    /// Paper eq 4.
+    #[default]
+    Laplacian,
+    None,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Time {
+    /// Simulated end time [s].
+    pub end: f64,
+    /// Courant number C in Δt ≤ C·l0/|u|max. Default 0.2.
+    #[serde(default = "default_courant")]
+    pub courant: f64,
+    /// Largest time step [s]. Default 1.0e-3.
+    #[serde(default = "default_dt_max")]
+    pub dt_max: f64,
+    /// Smallest time step [s]: a run needing less fails. Default 1.0e-9.
+    #[serde(default = "default_dt_min")]
+    pub dt_min: f64,
+    /// Diffusion number in Δt ≤ D·l0²/ν. Default 0.125.
+    #[serde(default = "default_diffusion_number")]
+    pub diffusion_number: f64,
+}
+
+fn default_courant() -> f64 {
+    0.2
+}
+fn default_dt_max() -> f64 {
+    1.0e-3
+}
+fn default_dt_min() -> f64 {
+    1.0e-9
+}
+fn default_diffusion_number() -> f64 {
+    0.125
+}
+
+/// The pressure Poisson solve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Solver {
+    /// Relative residual ‖Ap − b‖ ≤ tolerance·‖b‖. Default 1.0e-9.
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// Absolute residual [Pa/m²] that also counts as converged. Default 0 (off).
+    #[serde(default)]
+    pub absolute_tolerance: f64,
+    /// Conjugate-gradient iteration cap. Default 5000.
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: usize,
+    /// "jacobi". Default "jacobi".
+    #[serde(default)]
+    pub preconditioner: Preconditioner,
+    /// What a solve that does not converge does: "fail" (exit 1) or "warn" (continue with the
+    /// best iterate; the residual is in diagnostics.csv). Default "fail".
+    #[serde(default)]
+    pub on_failure: OnFailure,
+}
+
+impl Default for Solver {
+    fn default() -> Self {
+        Self {
+            tolerance: default_tolerance(),
+            absolute_tolerance: 0.0,
+            max_iterations: default_max_iterations(),
+            preconditioner: Preconditioner::default(),
+            on_failure: OnFailure::default(),
+        }
+    }
+}
+
+fn default_tolerance() -> f64 {
+    1.0e-9
+}
+fn default_max_iterations() -> usize {
+    5000
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preconditioner {
+    #[default]
+    Jacobi,
+    None,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnFailure {
+    #[default]
+    Fail,
+    Warn,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Simulated seconds between particle frames. Default 0.01.
+    #[serde(default = "default_interval")]
+    pub interval: f64,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Self { interval: default_interval() }
+    }
+}
+
+fn default_interval() -> f64 {
+    0.01
+}

@@ -1,0 +1,178 @@
+//! Measured quantities of a state: momentum (eqs 8 and 15), energy, speeds, the dam-break
+//! surge front. Sums over particles use compensated (Neumaier) summation so that conservation
+//! can be shown down to round-off.
+
+use crate::particles::{Kind, Particles, Vector};
+
+/// Neumaier's compensated sum: the error does not grow with the number of terms.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CompensatedSum {
+    sum: f64,
+    compensation: f64,
+}
+
+impl CompensatedSum {
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.compensation += (self.sum - t) + x;
+        } else {
+            self.compensation += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+
+    pub fn value(&self) -> f64 {
+        self.sum + self.compensation
+    }
+}
+
+/// One row of `diagnostics.csv`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Diagnostics {
+    pub step: u64,
+    pub time: f64,
+    pub dt: f64,
+    pub fluid_particles: usize,
+    pub removed_particles: usize,
+    /// G = Σ mᵢuᵢ over fluid particles (eq 8) [kg m/s], one entry per axis.
+    pub momentum: Vec<f64>,
+    /// H = Σ rᵢ × mᵢuᵢ over fluid particles (eq 15) [kg m²/s]: one entry (z) in 2D, three in 3D.
+    pub angular_momentum: Vec<f64>,
+    /// Σ ½ mᵢ|uᵢ|² [J].
+    pub kinetic_energy: f64,
+    pub max_speed: f64,
+    pub surface_particles: usize,
+    pub cg_iterations: usize,
+    pub cg_residual: f64,
+    /// Wall-clock seconds of this step.
+    pub wall_seconds: f64,
+}
+
+impl Diagnostics {
+    /// Column names of `diagnostics.csv` for dimension `d`.
+    pub fn columns(d: usize) -> Vec<&'static str> {
+        let mut c = vec!["step", "time", "dt", "fluid_particles", "removed_particles", "momentum_x", "momentum_y"];
+        if d == 3 {
+            c.extend(["momentum_z", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z"]);
+        } else {
+            c.push("angular_momentum");
+        }
+        c.extend(["kinetic_energy", "max_speed", "surface_particles", "cg_iterations", "cg_residual", "wall_seconds"]);
+        c
+    }
+
+    /// Columns that hold integers.
+    pub const INTEGER_COLUMNS: [&'static str; 5] =
+        ["step", "fluid_particles", "removed_particles", "surface_particles", "cg_iterations"];
+
+    /// The values in the order of [`Diagnostics::columns`].
+    pub fn values(&self) -> Vec<f64> {
+        let mut v = vec![self.step as f64, self.time, self.dt, self.fluid_particles as f64, self.removed_particles as f64];
+        v.extend(&self.momentum);
+        v.extend(&self.angular_momentum);
+        v.extend([
+            self.kinetic_energy,
+            self.max_speed,
+            self.surface_particles as f64,
+            self.cg_iterations as f64,
+            self.cg_residual,
+            self.wall_seconds,
+        ]);
+        v
+    }
+}
+
+/// Linear momentum G, angular momentum H about the origin, and kinetic energy of the fluid.
+pub fn momentum<const D: usize>(particles: &Particles<D>, mass: f64) -> (Vec<f64>, Vec<f64>, f64) {
+    let mut g = [CompensatedSum::default(); D];
+    let mut h = [CompensatedSum::default(); 3];
+    let mut energy = CompensatedSum::default();
+    for i in 0..particles.len() {
+        if particles.kind[i] != Kind::Fluid {
+            continue;
+        }
+        let (x, u) = (&particles.position[i], &particles.velocity[i]);
+        for k in 0..D {
+            g[k].add(mass * u[k]);
+        }
+        // r × m u; in 2D only the z component exists.
+        if D == 2 {
+            h[2].add(mass * x[0] * u[1]);
+            h[2].add(-mass * x[1] * u[0]);
+        } else {
+            for k in 0..3 {
+                let (a, b) = ((k + 1) % 3, (k + 2) % 3);
+                h[k].add(mass * x[a] * u[b]);
+                h[k].add(-mass * x[b] * u[a]);
+            }
+        }
+        energy.add(0.5 * mass * u.norm_squared());
+    }
+    let g = g.iter().map(CompensatedSum::value).collect();
+    let h = if D == 2 { vec![h[2].value()] } else { h.iter().map(CompensatedSum::value).collect() };
+    (g, h, energy.value())
+}
+
+/// Largest fluid speed and the particle that has it (0 if there is none).
+pub fn max_speed<const D: usize>(particles: &Particles<D>) -> (f64, usize) {
+    let mut best = (0.0, 0);
+    for i in 0..particles.len() {
+        if particles.kind[i] == Kind::Fluid {
+            let s = particles.velocity[i].norm();
+            if s > best.0 {
+                best = (s, i);
+            }
+        }
+    }
+    best
+}
+
+/// The dam-break surge front: the largest x of fluid particles within `height` of the floor
+/// at y = `floor` (attached to it, not splashed above).
+pub fn surge_front<const D: usize>(particles: &Particles<D>, floor: f64, height: f64) -> Option<f64> {
+    (0..particles.len())
+        .filter(|&i| particles.kind[i] == Kind::Fluid && particles.position[i][1] - floor < height)
+        .map(|i| particles.position[i][0])
+        .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+}
+
+/// Sum of mᵢ|uᵢ| over fluid particles: the scale of the momentum-conservation checks.
+pub fn momentum_scale<const D: usize>(particles: &Particles<D>, mass: f64) -> (f64, f64) {
+    let (mut linear, mut angular) = (CompensatedSum::default(), CompensatedSum::default());
+    for i in 0..particles.len() {
+        if particles.kind[i] == Kind::Fluid {
+            let (x, u): (&Vector<D>, &Vector<D>) = (&particles.position[i], &particles.velocity[i]);
+            linear.add(mass * u.norm());
+            angular.add(mass * x.norm() * u.norm());
+        }
+    }
+    (linear.value(), angular.value())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compensated_sum_recovers_small_terms() {
+        let mut s = CompensatedSum::default();
+        for x in [1.0, 1e100, 1.0, -1e100] {
+            s.add(x);
+        }
+        assert_eq!(s.value(), 2.0);
+    }
+
+    #[test]
+    fn momentum_of_a_rotating_pair() {
+        let mut p = Particles::<2>::default();
+        p.push(Vector::<2>::new(1.0, 0.0), Vector::<2>::new(0.0, 1.0), Kind::Fluid);
+        p.push(Vector::<2>::new(-1.0, 0.0), Vector::<2>::new(0.0, -1.0), Kind::Fluid);
+        p.push(Vector::<2>::new(5.0, 0.0), Vector::<2>::new(3.0, 3.0), Kind::Wall);
+        let (g, h, e) = momentum(&p, 2.0);
+        assert_eq!(g, vec![0.0, 0.0]);
+        assert_eq!(h, vec![4.0]);
+        assert_eq!(e, 2.0);
+    }
+}

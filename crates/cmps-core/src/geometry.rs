@@ -1,0 +1,305 @@
+//! Initial particles: fluid regions filled on the l0 lattice, and walls (a polyline with layers
+//! laid along its normal, or an open-top tank) made of wall and dummy particles.
+
+use nalgebra::{SMatrix, Vector2};
+
+use crate::case::{Case, Region, Side, Tank, Wall};
+use crate::neighbour::{CellGrid, NeighbourList};
+use crate::particles::{Kind, Particles, Vector};
+use crate::space::Space;
+
+/// Fluid particles closer than this (× l0) to a wall surface, or behind it, are not created.
+const WALL_CLEARANCE: f64 = 0.25;
+/// Two boundary particles closer than this (× l0) are one: the later one is dropped.
+const DUPLICATE_DISTANCE: f64 = 0.5;
+/// Slack (× l0) when a lattice count or an arc length should be an integer.
+const LATTICE_SLACK: f64 = 1e-6;
+
+fn vector<const D: usize>(v: &[f64]) -> Vector<D> {
+    Vector::<D>::from_fn(|k, _| v[k])
+}
+
+/// Builds all particles of a validated case: walls first, then fluid.
+pub fn build<const D: usize>(case: &Case) -> Particles<D> {
+    let l0 = case.particles.spacing;
+    let mut boundary: Vec<(Vector<D>, Kind)> = Vec::new();
+    for wall in &case.wall {
+        boundary.extend(wall_particles::<D>(wall, l0));
+    }
+    // Wall layers before dummy layers, so that a duplicate keeps the wall particle.
+    boundary.sort_by_key(|(_, kind)| *kind as u8);
+    let boundary = deduplicate(boundary, l0);
+
+    let mut particles = Particles::<D>::default();
+    for (x, kind) in &boundary {
+        particles.push(*x, Vector::<D>::zeros(), *kind);
+    }
+    let points: Vec<Vector<D>> = boundary.iter().map(|(x, _)| *x).collect();
+    let cutoff = DUPLICATE_DISTANCE * l0;
+    let grid = bounding_space(&points, l0).map(|space| CellGrid::build(&points, &space, cutoff));
+    let near_boundary = |x: &Vector<D>| -> bool {
+        let mut near = false;
+        if let Some(grid) = &grid {
+            grid.for_each_near(x, |j| near |= (points[j] - x).norm() < cutoff);
+        }
+        near
+    };
+    for region in &case.fluid.region {
+        for (x, u) in fill_region::<D>(region, l0) {
+            if case.wall.iter().any(|w| behind_wall::<D>(w, &x, l0)) || near_boundary(&x) {
+                continue;
+            }
+            particles.push(x, u, Kind::Fluid);
+        }
+    }
+    particles
+}
+
+fn bounding_space<const D: usize>(points: &[Vector<D>], l0: f64) -> Option<Space<D>> {
+    let first = points.first()?;
+    let (mut min, mut max) = (*first, *first);
+    for p in points {
+        min = min.inf(p);
+        max = max.sup(p);
+    }
+    Some(Space::new(min.add_scalar(-l0), max.add_scalar(l0), [false; D]))
+}
+
+/// Drops boundary particles that coincide (within DUPLICATE_DISTANCE·l0) with an earlier one.
+fn deduplicate<const D: usize>(candidates: Vec<(Vector<D>, Kind)>, l0: f64) -> Vec<(Vector<D>, Kind)> {
+    let points: Vec<Vector<D>> = candidates.iter().map(|(x, _)| *x).collect();
+    let Some(space) = bounding_space(&points, l0) else { return candidates };
+    let cutoff = DUPLICATE_DISTANCE * l0;
+    let grid = CellGrid::build(&points, &space, cutoff);
+    let list = NeighbourList::build(&points, &space, &grid, cutoff);
+    let mut keep = vec![true; points.len()];
+    for i in 0..points.len() {
+        if list.of(i).iter().any(|&j| j < i && keep[j]) {
+            keep[i] = false;
+        }
+    }
+    candidates.into_iter().zip(keep).filter_map(|(c, k)| k.then_some(c)).collect()
+}
+
+/// Lattice points of a region with their initial velocity u = velocity + G·(x − c).
+pub fn fill_region<const D: usize>(region: &Region, l0: f64) -> Vec<(Vector<D>, Vector<D>)> {
+    let (points, centre, velocity, gradient) = match region {
+        Region::Box { min, max, velocity, velocity_gradient } => {
+            let (min, max) = (vector::<D>(min), vector::<D>(max));
+            let counts: [usize; D] =
+                std::array::from_fn(|k| ((max[k] - min[k]) / l0 + LATTICE_SLACK).floor() as usize);
+            let points = lattice(counts)
+                .map(|index| min + Vector::<D>::from_fn(|k, _| (index[k] as f64 + 0.5) * l0))
+                .collect::<Vec<_>>();
+            (points, (min + max) / 2.0, velocity, velocity_gradient)
+        }
+        Region::Circle { center, radius, velocity, velocity_gradient } => {
+            let c = vector::<D>(center);
+            let reach = (radius / l0).ceil() as usize;
+            let points = lattice([2 * reach + 1; D])
+                .map(|index| c + Vector::<D>::from_fn(|k, _| (index[k] as f64 - reach as f64) * l0))
+                .filter(|x| (x - c).norm() < *radius)
+                .collect::<Vec<_>>();
+            (points, c, velocity, velocity_gradient)
+        }
+    };
+    let u0 = velocity.as_ref().map(|v| vector::<D>(v)).unwrap_or_else(Vector::<D>::zeros);
+    let g = gradient
+        .as_ref()
+        .map(|rows| SMatrix::<f64, D, D>::from_fn(|r, c| rows[r][c]))
+        .unwrap_or_else(SMatrix::<f64, D, D>::zeros);
+    points.into_iter().map(|x| (x, u0 + g * (x - centre))).collect()
+}
+
+/// All integer index tuples in [0, counts) in row-major order.
+fn lattice<const D: usize>(counts: [usize; D]) -> impl Iterator<Item = [usize; D]> {
+    let total: usize = counts.iter().product();
+    (0..total).map(move |mut flat| {
+        std::array::from_fn(|k| {
+            let i = flat % counts[k];
+            flat /= counts[k];
+            i
+        })
+    })
+}
+
+fn wall_particles<const D: usize>(wall: &Wall, l0: f64) -> Vec<(Vector<D>, Kind)> {
+    let layers = wall.wall_layers + wall.dummy_layers;
+    let kind_of = |layer: usize| if layer < wall.wall_layers { Kind::Wall } else { Kind::Dummy };
+    if let Some(points) = &wall.polyline {
+        let vertices: Vec<Vector2<f64>> = points.iter().map(|p| Vector2::new(p[0], p[1])).collect();
+        (0..layers)
+            .flat_map(|layer| {
+                polyline_layer(&vertices, wall.fluid_side, (layer as f64 + 0.5) * l0, l0)
+                    .into_iter()
+                    .map(move |x| (Vector::<D>::from_fn(|k, _| x[k]), kind_of(layer)))
+            })
+            .collect()
+    } else if let Some(tank) = &wall.tank {
+        tank_particles::<D>(tank, l0, layers).into_iter().map(|(x, layer)| (x, kind_of(layer))).collect()
+    } else {
+        Vec::new()
+    }
+}
+
+/// Unit normal of segment a→b pointing away from the fluid.
+fn wall_normal(a: &Vector2<f64>, b: &Vector2<f64>, side: Side) -> Vector2<f64> {
+    let t = (b - a).normalize();
+    let left = Vector2::new(-t.y, t.x);
+    match side {
+        Side::Left => -left,
+        Side::Right => left,
+    }
+}
+
+/// Points spaced l0 along the polyline offset by `offset` away from the fluid, with mitred
+/// corners. Sampling starts from the corners (interior vertices), so a tank whose sides are
+/// multiples of l0 gets layers aligned with the fluid lattice and filled corners.
+fn polyline_layer(vertices: &[Vector2<f64>], side: Side, offset: f64, l0: f64) -> Vec<Vector2<f64>> {
+    let segments = vertices.len() - 1;
+    let normals: Vec<Vector2<f64>> = (0..segments).map(|s| wall_normal(&vertices[s], &vertices[s + 1], side)).collect();
+    let shifted: Vec<Vector2<f64>> = (0..vertices.len())
+        .map(|v| {
+            let n = if v == 0 {
+                normals[0]
+            } else if v == segments {
+                normals[segments - 1]
+            } else {
+                let (n1, n2) = (normals[v - 1], normals[v]);
+                // The offset lines meet at v + offset (n1 + n2)/(1 + n1·n2).
+                (n1 + n2) / (1.0 + n1.dot(&n2)).max(0.1)
+            };
+            vertices[v] + offset * n
+        })
+        .collect();
+    let mut points = Vec::new();
+    for s in 0..segments {
+        let (a, b) = (shifted[s], shifted[s + 1]);
+        let length = (b - a).norm();
+        let t = (b - a) / length;
+        let steps = (length / l0 + LATTICE_SLACK).floor() as usize;
+        if segments == 1 {
+            points.extend((0..=steps).map(|m| a + t * (m as f64 * l0)));
+        } else if s == 0 {
+            // From the first corner back towards the open end; the corner itself comes next.
+            points.extend((1..=steps).map(|m| b - t * (m as f64 * l0)));
+        } else {
+            let last = s == segments - 1;
+            points.extend(
+                (0..=steps)
+                    .map(|m| m as f64 * l0)
+                    .filter(|&arc| last || arc < length - LATTICE_SLACK * l0)
+                    .map(|arc| a + t * arc),
+            );
+        }
+    }
+    points
+}
+
+/// Lattice points of an open-top tank's walls: along each axis the interior coordinates
+/// min + (k + ½)·l0 and the exterior ones (min or max) ∓ (j + ½)·l0; a point with any exterior
+/// coordinate belongs to layer max(j).
+fn tank_particles<const D: usize>(tank: &Tank, l0: f64, layers: usize) -> Vec<(Vector<D>, usize)> {
+    let axes: Vec<Vec<(f64, Option<usize>)>> = (0..D)
+        .map(|k| {
+            let (min, max) = (tank.min[k], tank.max[k]);
+            let n = ((max - min) / l0 + LATTICE_SLACK).floor() as usize;
+            let mut coords: Vec<(f64, Option<usize>)> = (0..layers).map(|j| (min - (j as f64 + 0.5) * l0, Some(j))).collect();
+            coords.extend((0..n).map(|i| (min + (i as f64 + 0.5) * l0, None)));
+            if k + 1 < D {
+                coords.extend((0..layers).map(|j| (max + (j as f64 + 0.5) * l0, Some(j))));
+            }
+            coords
+        })
+        .collect();
+    let counts: [usize; D] = std::array::from_fn(|k| axes[k].len());
+    lattice(counts)
+        .filter_map(|index| {
+            let layer = (0..D).filter_map(|k| axes[k][index[k]].1).max()?;
+            Some((Vector::<D>::from_fn(|k, _| axes[k][index[k]].0), layer))
+        })
+        .collect()
+}
+
+/// Whether a fluid lattice point lies behind (or within WALL_CLEARANCE·l0 of) a wall surface.
+fn behind_wall<const D: usize>(wall: &Wall, x: &Vector<D>, l0: f64) -> bool {
+    let clearance = WALL_CLEARANCE * l0;
+    if let Some(points) = &wall.polyline {
+        let p = Vector2::new(x[0], x[1]);
+        let mut best = (f64::INFINITY, 0.0);
+        for s in 1..points.len() {
+            let (a, b) = (Vector2::new(points[s - 1][0], points[s - 1][1]), Vector2::new(points[s][0], points[s][1]));
+            let t = ((p - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+            let distance = (p - (a + (b - a) * t)).norm();
+            if distance < best.0 {
+                // Signed: positive on the fluid side.
+                best = (distance, -(p - a).dot(&wall_normal(&a, &b, wall.fluid_side)));
+            }
+        }
+        best.1 < clearance
+    } else if let Some(tank) = &wall.tank {
+        (0..D).any(|k| x[k] < tank.min[k] + clearance || (k + 1 < D && x[k] > tank.max[k] - clearance))
+    } else {
+        false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn box_fill_counts_and_velocity_field() {
+        let region = Region::Box {
+            min: vec![0.0, 0.0],
+            max: vec![0.146, 0.292],
+            velocity: Some(vec![1.0, 0.0]),
+            velocity_gradient: Some(vec![vec![0.0, 0.0], vec![0.0, 2.0]]),
+        };
+        let points = fill_region::<2>(&region, 0.004);
+        assert_eq!(points.len(), 36 * 73);
+        for (x, u) in &points {
+            assert!((u[0] - 1.0).abs() < 1e-15);
+            assert!((u[1] - 2.0 * (x[1] - 0.146)).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn circle_fill_is_symmetric_about_its_centre() {
+        let region = Region::Circle { center: vec![0.0, 0.0], radius: 1.0, velocity: None, velocity_gradient: None };
+        let points = fill_region::<2>(&region, 0.1);
+        let sum: Vector<2> = points.iter().map(|(x, _)| *x).sum();
+        assert!(sum.norm() < 1e-12);
+        // Gauss circle problem: the count approaches π R²/l0².
+        let area = points.len() as f64 * 0.01;
+        assert!((area - std::f64::consts::PI).abs() < 0.05 * std::f64::consts::PI, "area {area}");
+    }
+
+    #[test]
+    fn tank_polyline_layers_are_aligned_and_corners_filled() {
+        let l0 = 0.1;
+        let wall = Wall {
+            polyline: Some(vec![vec![0.0, 1.0], vec![0.0, 0.0], vec![1.0, 0.0], vec![1.0, 1.0]]),
+            fluid_side: Side::Left,
+            tank: None,
+            wall_layers: 1,
+            dummy_layers: 2,
+        };
+        let particles = wall_particles::<2>(&wall, l0);
+        // Each layer j is an open rectangle at offset (j + ½) l0: every point is on the lattice
+        // (k + ½) l0, and the corner points (−(j + ½) l0, −(j + ½) l0) are present.
+        for (x, _) in &particles {
+            for k in 0..2 {
+                let cell = x[k] / l0 - 0.5;
+                assert!((cell - cell.round()).abs() < 1e-9, "{x:?} is off the lattice");
+            }
+        }
+        for j in 0..3 {
+            let c = -(j as f64 + 0.5) * l0;
+            assert!(particles.iter().any(|(x, _)| (x[0] - c).abs() < 1e-9 && (x[1] - c).abs() < 1e-9), "corner {j}");
+        }
+        let walls = particles.iter().filter(|(_, k)| *k == Kind::Wall).count();
+        // Layer 0: 10 points up each side (y = −0.05 … 0.95 minus the corner) and 12 along the bottom.
+        assert_eq!(walls, 10 + 12 + 10, "wall particles");
+    }
+}

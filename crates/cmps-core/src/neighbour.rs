@@ -1,0 +1,309 @@
+//! Neighbour search: a uniform cell grid built by counting sort, giving CSR neighbour lists.
+//!
+//! Cells have a side of at least the cut-off, so all neighbours of a particle lie in its own
+//! cell and the 3^D cells around it. Particles are sorted into cells by a stable counting sort
+//! (no per-cell `Vec`), and the lists are built in two parallel passes (count, then fill), so
+//! the result does not depend on the number of threads.
+
+use rayon::prelude::*;
+
+use crate::particles::Vector;
+use crate::space::Space;
+
+/// Particles binned into cells: `order[cell_start[c]..cell_start[c + 1]]` are the particles of
+/// cell `c`, in increasing index.
+#[derive(Clone, Debug)]
+pub struct CellGrid<const D: usize> {
+    cells: [usize; D],
+    cell_size: [f64; D],
+    origin: [f64; D],
+    periodic: [bool; D],
+    cell_of: Vec<usize>,
+    cell_start: Vec<usize>,
+    order: Vec<usize>,
+}
+
+impl<const D: usize> Default for CellGrid<D> {
+    fn default() -> Self {
+        Self {
+            cells: [1; D],
+            cell_size: [1.0; D],
+            origin: [0.0; D],
+            periodic: [false; D],
+            cell_of: Vec::new(),
+            cell_start: Vec::new(),
+            order: Vec::new(),
+        }
+    }
+}
+
+impl<const D: usize> CellGrid<D> {
+    /// Bins `positions` (all inside `space`) with cells of side ≥ `cutoff`.
+    pub fn build(positions: &[Vector<D>], space: &Space<D>, cutoff: f64) -> Self {
+        let mut grid = Self::default();
+        grid.rebuild(positions, space, cutoff);
+        grid
+    }
+
+    /// As [`CellGrid::build`], reusing this grid's memory.
+    pub fn rebuild(&mut self, positions: &[Vector<D>], space: &Space<D>, cutoff: f64) {
+        for k in 0..D {
+            let length = space.max[k] - space.min[k];
+            // A periodic axis needs whole cells over the period; a bounded one gets a margin.
+            let n = if space.periodic[k] {
+                ((length / cutoff).floor() as usize).max(1)
+            } else {
+                ((length / cutoff).floor() as usize + 1).max(1)
+            };
+            self.cells[k] = n;
+            self.cell_size[k] = if space.periodic[k] { length / n as f64 } else { cutoff.max(length / n as f64) };
+            self.origin[k] = space.min[k];
+            self.periodic[k] = space.periodic[k];
+        }
+        let total: usize = self.cells.iter().product();
+        let mut cell_of = std::mem::take(&mut self.cell_of);
+        cell_of.clear();
+        cell_of.par_extend(positions.par_iter().map(|x| self.cell_index(x)));
+        self.cell_of = cell_of;
+        self.cell_start.clear();
+        self.cell_start.resize(total + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..total {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.order.clear();
+        self.order.resize(positions.len(), 0);
+        let mut next = self.cell_start[..total].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.order[next[c]] = i;
+            next[c] += 1;
+        }
+    }
+
+    fn cell_coords(&self, x: &Vector<D>) -> [usize; D] {
+        let mut coords = [0; D];
+        for k in 0..D {
+            let c = ((x[k] - self.origin[k]) / self.cell_size[k]).floor();
+            coords[k] = (c.max(0.0) as usize).min(self.cells[k] - 1);
+        }
+        coords
+    }
+
+    fn cell_index(&self, x: &Vector<D>) -> usize {
+        self.flatten(&self.cell_coords(x))
+    }
+
+    fn flatten(&self, coords: &[usize; D]) -> usize {
+        let mut index = 0;
+        for k in (0..D).rev() {
+            index = index * self.cells[k] + coords[k];
+        }
+        index
+    }
+
+    /// Calls `visit(j)` for every particle in the cells around `x` (each cell once): a superset
+    /// of the particles within the cut-off of `x`.
+    pub fn for_each_near(&self, x: &Vector<D>, mut visit: impl FnMut(usize)) {
+        let centre = self.cell_coords(x);
+        let mut seen = [usize::MAX; 27];
+        let mut n_seen = 0;
+        for offset in 0..3usize.pow(D as u32) {
+            let mut rest = offset;
+            let mut coords = [0usize; D];
+            let mut inside = true;
+            for k in 0..D {
+                let delta = (rest % 3) as i64 - 1;
+                rest /= 3;
+                let c = centre[k] as i64 + delta;
+                let n = self.cells[k] as i64;
+                coords[k] = if self.periodic[k] {
+                    c.rem_euclid(n) as usize
+                } else if (0..n).contains(&c) {
+                    c as usize
+                } else {
+                    inside = false;
+                    0
+                };
+            }
+            if !inside {
+                continue;
+            }
+            let cell = self.flatten(&coords);
+            // With fewer than three cells along a periodic axis, offsets wrap onto one cell.
+            if seen[..n_seen].contains(&cell) {
+                continue;
+            }
+            seen[n_seen] = cell;
+            n_seen += 1;
+            for &j in &self.order[self.cell_start[cell]..self.cell_start[cell + 1]] {
+                visit(j);
+            }
+        }
+    }
+}
+
+/// Neighbour lists in compressed sparse row form: the neighbours of `i` are
+/// `neighbours(i)`, each with its distance, ordered by cell then index.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourList {
+    offsets: Vec<usize>,
+    indices: Vec<usize>,
+    cutoff: f64,
+}
+
+impl NeighbourList {
+    /// All pairs closer than `cutoff` (self excluded), found through `grid`.
+    pub fn build<const D: usize>(
+        positions: &[Vector<D>],
+        space: &Space<D>,
+        grid: &CellGrid<D>,
+        cutoff: f64,
+    ) -> Self {
+        let mut list = Self::default();
+        list.rebuild(positions, space, grid, cutoff);
+        list
+    }
+
+    /// As [`NeighbourList::build`], reusing this list's memory.
+    pub fn rebuild<const D: usize>(
+        &mut self,
+        positions: &[Vector<D>],
+        space: &Space<D>,
+        grid: &CellGrid<D>,
+        cutoff: f64,
+    ) {
+        self.cutoff = cutoff;
+        let cutoff2 = cutoff * cutoff;
+        let n = positions.len();
+        let close = |i: usize, j: usize| {
+            j != i && space.displacement(&positions[i], &positions[j]).norm_squared() < cutoff2
+        };
+        self.offsets.clear();
+        self.offsets.par_extend((0..n).into_par_iter().map(|i| {
+            let mut count = 0;
+            grid.for_each_near(&positions[i], |j| count += close(i, j) as usize);
+            count
+        }));
+        self.offsets.push(0);
+        let mut total = 0;
+        for c in self.offsets.iter_mut() {
+            let count = *c;
+            *c = total;
+            total += count;
+        }
+        self.indices.clear();
+        self.indices.resize(total, 0);
+        let mut slots: Vec<&mut [usize]> = Vec::with_capacity(n);
+        let mut rest = self.indices.as_mut_slice();
+        for i in 0..n {
+            let (head, tail) = rest.split_at_mut(self.offsets[i + 1] - self.offsets[i]);
+            slots.push(head);
+            rest = tail;
+        }
+        slots.into_par_iter().enumerate().for_each(|(i, slot)| {
+            let mut k = 0;
+            grid.for_each_near(&positions[i], |j| {
+                if close(i, j) {
+                    slot[k] = j;
+                    k += 1;
+                }
+            });
+        });
+    }
+
+    /// The neighbours of particle `i`.
+    #[inline]
+    pub fn of(&self, i: usize) -> &[usize] {
+        &self.indices[self.offsets[i]..self.offsets[i + 1]]
+    }
+
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Total number of (directed) pairs.
+    pub fn pair_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    pub fn cutoff(&self) -> f64 {
+        self.cutoff
+    }
+}
+
+/// The oracle: every pair checked, O(N²). Lists are sorted by index.
+pub fn brute_force<const D: usize>(positions: &[Vector<D>], space: &Space<D>, cutoff: f64) -> Vec<Vec<usize>> {
+    (0..positions.len())
+        .map(|i| {
+            (0..positions.len())
+                .filter(|&j| j != i && space.displacement(&positions[i], &positions[j]).norm() < cutoff)
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn check<const D: usize>(positions: &[Vector<D>], space: &Space<D>, cutoff: f64) {
+        let grid = CellGrid::build(positions, space, cutoff);
+        let list = NeighbourList::build(positions, space, &grid, cutoff);
+        let oracle = brute_force(positions, space, cutoff);
+        for (i, expected) in oracle.iter().enumerate() {
+            let mut found = list.of(i).to_vec();
+            found.sort_unstable();
+            assert_eq!(&found, expected, "neighbours of particle {i}");
+        }
+    }
+
+    fn random_cloud<const D: usize>(n: usize, space: &Space<D>, seed: u64) -> Vec<Vector<D>> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| Vector::<D>::from_fn(|k, _| rng.random_range(space.min[k]..space.max[k])))
+            .collect()
+    }
+
+    #[test]
+    fn random_clouds_match_brute_force_2d_and_3d() {
+        let space2 = Space::new(Vector::<2>::new(-1.0, 0.0), Vector::<2>::new(1.0, 0.5), [false; 2]);
+        check(&random_cloud(800, &space2, 1), &space2, 0.07);
+        let space3 = Space::new(Vector::<3>::zeros(), Vector::<3>::new(1.0, 0.6, 0.4), [false; 3]);
+        check(&random_cloud(800, &space3, 2), &space3, 0.15);
+    }
+
+    #[test]
+    fn periodic_clouds_match_brute_force() {
+        let space2 = Space::new(Vector::<2>::zeros(), Vector::<2>::new(1.0, 0.5), [true, false]);
+        check(&random_cloud(600, &space2, 3), &space2, 0.08);
+        // Two cells only along the periodic axis: offsets wrap onto the same cell.
+        let narrow = Space::new(Vector::<2>::zeros(), Vector::<2>::new(0.25, 1.0), [true, false]);
+        check(&random_cloud(300, &narrow, 4), &narrow, 0.1);
+        let space3 = Space::new(Vector::<3>::zeros(), Vector::<3>::repeat(0.5), [true, true, false]);
+        check(&random_cloud(600, &space3, 5), &space3, 0.12);
+    }
+
+    #[test]
+    fn lattice_matches_brute_force() {
+        // Pairs at exactly the cut-off distance are the hard case for a lattice.
+        let l0 = 0.1;
+        let positions: Vec<Vector<2>> = (0..20 * 20)
+            .map(|k| Vector::<2>::new((k % 20) as f64 * l0, (k / 20) as f64 * l0))
+            .collect();
+        let space = Space::new(Vector::<2>::repeat(-0.05), Vector::<2>::repeat(2.0), [false; 2]);
+        check(&positions, &space, 3.1 * l0);
+        let positions3: Vec<Vector<3>> = (0..8 * 8 * 8)
+            .map(|k| Vector::<3>::new((k % 8) as f64, (k / 8 % 8) as f64, (k / 64) as f64) * l0)
+            .collect();
+        let space3 = Space::new(Vector::<3>::repeat(-0.05), Vector::<3>::repeat(1.0), [false; 3]);
+        check(&positions3, &space3, 2.1 * l0);
+    }
+}

@@ -1,0 +1,355 @@
+//! The semi-implicit MPS time step [KO96], stage by stage; CMPS [KG08] swaps only the pressure
+//! gradient (stage 9), selected in the case file.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::case::{Case, OnFailure, PressureGradientKind, ViscosityKind};
+use crate::diagnostics::{self, Diagnostics};
+use crate::error::{Error, Result};
+use crate::geometry;
+use crate::neighbour::{CellGrid, NeighbourList};
+use crate::operators::{
+    self, Cmps, Laplacian, Mps, NoViscosity, PpeSource, PressureGradient, StandardSource, Stencil, Viscosity,
+};
+use crate::particles::{Kind, Particles, Vector};
+use crate::ppe::{PressureSolver, SolveParams, SolveReport};
+use crate::space::Space;
+use crate::weight::LatticeReference;
+
+/// Lattice reference values of the three radii.
+#[derive(Clone, Copy, Debug)]
+pub struct References {
+    pub number_density: LatticeReference,
+    pub gradient: LatticeReference,
+    pub laplacian: LatticeReference,
+}
+
+/// Per-step scratch arrays, kept between steps so the loop does not allocate.
+#[derive(Default)]
+struct Scratch<const D: usize> {
+    grid: CellGrid<D>,
+    neighbours: NeighbourList,
+    acceleration: Vec<Vector<D>>,
+    n_star: Vec<f64>,
+    source: Vec<f64>,
+    p_hat: Vec<f64>,
+    grad_p: Vec<Vector<D>>,
+    velocity_change: Vec<Vector<D>>,
+    keep: Vec<bool>,
+}
+
+/// A running simulation: the particles, the method, and the clock.
+pub struct Simulation<const D: usize> {
+    case: Case,
+    pub particles: Particles<D>,
+    space: Space<D>,
+    l0: f64,
+    density: f64,
+    kinematic_viscosity: f64,
+    gravity: Vector<D>,
+    /// mᵢ = ρ l0^d.
+    mass: f64,
+    references: References,
+    pressure_gradient: Box<dyn PressureGradient<D>>,
+    viscosity: Box<dyn Viscosity<D>>,
+    source: Box<dyn PpeSource>,
+    solver: PressureSolver,
+    time: f64,
+    step_count: u64,
+    removed: usize,
+    last: Diagnostics,
+    scratch: Scratch<D>,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Builds the initial particles of a case. The case must be of dimension `D`.
+    pub fn new(case: &Case) -> Result<Self> {
+        case.check()?;
+        if case.domain.dimension != D {
+            return Err(Error::case("domain.dimension", format!("is {}, but this simulation is {D}D", case.domain.dimension)));
+        }
+        let l0 = case.particles.spacing;
+        let vector = |v: &[f64]| Vector::<D>::from_fn(|k, _| v.get(k).copied().unwrap_or(0.0));
+        let mut periodic = [false; D];
+        for axis in &case.domain.periodic {
+            periodic[axis.index()] = true;
+        }
+        let space = Space::new(vector(&case.domain.min), vector(&case.domain.max), periodic);
+        let m = &case.method;
+        let references = References {
+            number_density: LatticeReference::on_lattice::<D>(l0, m.radius_number_density * l0),
+            gradient: LatticeReference::on_lattice::<D>(l0, m.radius_gradient * l0),
+            laplacian: LatticeReference::on_lattice::<D>(l0, m.radius_laplacian * l0),
+        };
+        let mut particles = geometry::build::<D>(case);
+        let keep: Vec<bool> = particles.position.iter_mut().map(|x| space.wrap(x)).collect();
+        let outside = keep.iter().filter(|k| !**k).count();
+        if outside > 0 {
+            let first = keep.iter().position(|k| !*k).unwrap_or(0);
+            return Err(Error::case(
+                "domain",
+                format!("{outside} initial particles (walls included) lie outside the domain box, e.g. at {:?}", particles.position[first].as_slice()),
+            ));
+        }
+        if particles.fluid_count() == 0 {
+            return Err(Error::case("fluid.region", "the regions hold no fluid particle (all behind walls or empty)"));
+        }
+        let pressure_gradient: Box<dyn PressureGradient<D>> = match m.pressure_gradient {
+            PressureGradientKind::Mps => Box::new(Mps),
+            PressureGradientKind::Cmps => Box::new(Cmps),
+        };
+        let viscosity: Box<dyn Viscosity<D>> = match m.viscosity {
+            ViscosityKind::Laplacian => Box::new(Laplacian),
+            ViscosityKind::None => Box::new(NoViscosity),
+        };
+        let mut simulation = Self {
+            case: case.clone(),
+            space,
+            l0,
+            density: case.fluid.density,
+            kinematic_viscosity: case.fluid.kinematic_viscosity,
+            gravity: vector(&case.fluid.gravity),
+            mass: case.fluid.density * l0.powi(D as i32),
+            references,
+            pressure_gradient,
+            viscosity,
+            source: Box::new(StandardSource { relaxation: m.source_relaxation }),
+            solver: PressureSolver::default(),
+            time: 0.0,
+            step_count: 0,
+            removed: 0,
+            last: Diagnostics::default(),
+            scratch: Scratch::default(),
+            particles: Particles::default(),
+        };
+        particles.number_density = simulation.number_density_of(&particles);
+        simulation.particles = particles;
+        simulation.last = simulation.measure(0.0, SolveReport::default(), 0.0);
+        Ok(simulation)
+    }
+
+    fn number_density_of(&mut self, particles: &Particles<D>) -> Vec<f64> {
+        let s = &mut self.scratch;
+        let cutoff = self.case.largest_radius();
+        s.grid.rebuild(&particles.position, &self.space, cutoff);
+        s.neighbours.rebuild(&particles.position, &self.space, &s.grid, cutoff);
+        let stencil = Stencil { position: &particles.position, kind: &particles.kind, neighbours: &s.neighbours, space: &self.space };
+        let mut n = vec![0.0; particles.len()];
+        operators::number_density(&stencil, self.references.number_density.r_e, &mut n);
+        n
+    }
+
+    pub fn case(&self) -> &Case {
+        &self.case
+    }
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    pub fn step_count(&self) -> u64 {
+        self.step_count
+    }
+    pub fn references(&self) -> &References {
+        &self.references
+    }
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+    pub fn space(&self) -> &Space<D> {
+        &self.space
+    }
+    /// Diagnostics of the last step (or of the initial state).
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.last
+    }
+
+    /// The next time step: Courant, diffusion and `dt_max` limits, clipped to end at `time.end`.
+    fn time_step(&self) -> Result<f64> {
+        let t = &self.case.time;
+        let (max_speed, particle) = diagnostics::max_speed(&self.particles);
+        let mut dt = t.dt_max;
+        if max_speed > 0.0 {
+            dt = dt.min(t.courant * self.l0 / max_speed);
+        }
+        if self.case.method.viscosity != ViscosityKind::None && self.kinematic_viscosity > 0.0 {
+            dt = dt.min(t.diffusion_number * self.l0 * self.l0 / self.kinematic_viscosity);
+        }
+        if dt < t.dt_min {
+            return Err(Error::TimeStepTooSmall { step: self.step_count, time: self.time, dt, max_speed, particle });
+        }
+        let remaining = t.end - self.time;
+        if remaining > 0.0 && remaining < dt * (1.0 + 1e-9) {
+            dt = remaining;
+        }
+        Ok(dt)
+    }
+
+    /// Advances one time step; returns its diagnostics.
+    pub fn step(&mut self) -> Result<&Diagnostics> {
+        let started = Instant::now();
+        let dt = self.time_step()?;
+        let n = self.particles.len();
+        let cutoff = self.case.largest_radius();
+        let Self { particles: p, scratch: s, space, references, .. } = self;
+        s.acceleration.resize(n, Vector::<D>::zeros());
+        s.velocity_change.resize(n, Vector::<D>::zeros());
+
+        // 1. Neighbours at rⁿ.
+        s.grid.rebuild(&p.position, space, cutoff);
+        s.neighbours.rebuild(&p.position, space, &s.grid, cutoff);
+        // 2. Explicit terms: a = g + ν⟨∇²u⟩ (eq 4).
+        {
+            let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
+            self.viscosity.acceleration(&stencil, &p.velocity, self.kinematic_viscosity, &references.laplacian, &mut s.acceleration);
+        }
+        // 3. Predictor: u* = uⁿ + aΔt, r* = rⁿ + u*Δt (walls move with their own velocity).
+        let gravity = self.gravity;
+        p.velocity.par_iter_mut().zip(s.acceleration.par_iter()).zip(p.kind.par_iter()).for_each(|((u, a), kind)| {
+            if *kind == Kind::Fluid {
+                *u += (a + gravity) * dt;
+            }
+        });
+        p.position.par_iter_mut().zip(p.velocity.par_iter()).for_each(|(x, u)| *x += u * dt);
+        // 4. Collision guard on the predicted state (pairwise symmetric).
+        let m = &self.case.method;
+        if m.collision_distance > 0.0 {
+            let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
+            collision_guard(&stencil, &p.velocity, m.collision_distance * self.l0, m.collision_restitution, &mut s.velocity_change);
+            for i in 0..n {
+                p.velocity[i] += s.velocity_change[i];
+                p.position[i] += s.velocity_change[i] * dt;
+            }
+        }
+        for x in p.position.iter_mut() {
+            space.wrap(x);
+        }
+        // 5. Number density n* at r*.
+        s.grid.rebuild(&p.position, space, cutoff);
+        s.neighbours.rebuild(&p.position, space, &s.grid, cutoff);
+        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
+        s.n_star.resize(n, 0.0);
+        operators::number_density(&stencil, references.number_density.r_e, &mut s.n_star);
+        // 6. Free surface: n* < β n0 (Dirichlet p = 0).
+        let n0 = references.number_density.n0;
+        let beta = m.surface_threshold;
+        for i in 0..n {
+            p.free_surface[i] = p.kind[i] != Kind::Dummy && s.n_star[i] < beta * n0;
+        }
+        p.number_density.copy_from_slice(&s.n_star);
+        // 7–8. PPE: −⟨∇²p⟩ = γ(ρ/Δt²)(n* − n0)/n0, solved by preconditioned CG from the last p.
+        s.source.resize(n, 0.0);
+        self.source.source(&s.n_star, n0, self.density, dt, &mut s.source);
+        let solve = SolveParams {
+            tolerance: self.case.solver.tolerance,
+            absolute_tolerance: self.case.solver.absolute_tolerance,
+            max_iterations: self.case.solver.max_iterations,
+            preconditioner: self.case.solver.preconditioner,
+        };
+        let compressibility_term = self.density * m.compressibility / (dt * dt);
+        let report = self.solver.solve(&stencil, &p.free_surface, &s.source, &references.laplacian, compressibility_term, &solve, &mut p.pressure);
+        if !report.converged && (self.case.solver.on_failure == OnFailure::Fail || !report.residual.is_finite()) {
+            return Err(Error::PpeNotConverged { step: self.step_count + 1, time: self.time + dt, iterations: report.iterations, residual: report.residual });
+        }
+        if m.clamp_negative_pressure {
+            p.pressure.iter_mut().for_each(|x| *x = x.max(0.0));
+        }
+        // 9. Pressure gradient at r* with p̂ (eq 7): MPS eq 6 or CMPS eq 25.
+        s.p_hat.resize(n, 0.0);
+        s.grad_p.resize(n, Vector::<D>::zeros());
+        operators::minimum_pressure(&stencil, &p.pressure, references.gradient.r_e, &mut s.p_hat);
+        self.pressure_gradient.gradient(&stencil, &p.pressure, &s.p_hat, &references.gradient, &mut s.grad_p);
+        // 10. Corrector: uⁿ⁺¹ = u* − (Δt/ρ)⟨∇p⟩, rⁿ⁺¹ = r* − (Δt²/ρ)⟨∇p⟩.
+        let scale = dt / self.density;
+        p.velocity.par_iter_mut().zip(p.position.par_iter_mut()).zip(s.grad_p.par_iter()).for_each(|((u, x), g)| {
+            *u -= g * scale;
+            *x -= g * (scale * dt);
+        });
+        // 11. Particles that left the domain are removed; non-finite values stop the run.
+        self.time += dt;
+        self.step_count += 1;
+        for i in 0..n {
+            if p.kind[i] == Kind::Fluid && !(p.velocity[i].iter().all(|v| v.is_finite()) && p.pressure[i].is_finite()) {
+                let quantity = if p.pressure[i].is_finite() { "velocity" } else { "pressure" };
+                return Err(Error::NonFinite { step: self.step_count, time: self.time, particle: i, quantity });
+            }
+        }
+        s.keep.clear();
+        s.keep.extend(p.position.iter_mut().map(|x| space.wrap(x)));
+        let leaving = s.keep.iter().filter(|k| !**k).count();
+        if leaving > 0 {
+            p.retain(&s.keep);
+            self.removed += leaving;
+            if p.fluid_count() == 0 {
+                return Err(Error::NoFluidLeft { step: self.step_count, time: self.time });
+            }
+        }
+        self.last = self.measure(dt, report, started.elapsed().as_secs_f64());
+        Ok(&self.last)
+    }
+
+    fn measure(&self, dt: f64, report: SolveReport, wall_seconds: f64) -> Diagnostics {
+        let (momentum, angular_momentum, kinetic_energy) = diagnostics::momentum(&self.particles, self.mass);
+        Diagnostics {
+            step: self.step_count,
+            time: self.time,
+            dt,
+            fluid_particles: self.particles.fluid_count(),
+            removed_particles: self.removed,
+            momentum,
+            angular_momentum,
+            kinetic_energy,
+            max_speed: diagnostics::max_speed(&self.particles).0,
+            surface_particles: (0..self.particles.len())
+                .filter(|&i| self.particles.kind[i] == Kind::Fluid && self.particles.free_surface[i])
+                .count(),
+            cg_iterations: report.iterations,
+            cg_residual: report.residual,
+            wall_seconds,
+        }
+    }
+
+    /// Runs until `time.end` (or `until`, if earlier), calling `each` after every step.
+    pub fn run_until(&mut self, until: f64, mut each: impl FnMut(&Self) -> Result<()>) -> Result<()> {
+        let end = until.min(self.case.time.end);
+        while self.time < end * (1.0 - 1e-12) {
+            self.step()?;
+            each(self)?;
+        }
+        Ok(())
+    }
+}
+
+/// The collision guard: fluid pairs approaching closer than `distance` exchange the impulse of
+/// an inelastic collision (restitution e) along their line; equal masses, so the change of i
+/// is the exact negative of that of j and momentum is kept. Against wall and dummy particles
+/// (infinite mass, moving with the wall) the fluid particle alone rebounds.
+pub fn collision_guard<const D: usize>(
+    stencil: &Stencil<'_, D>,
+    velocity: &[Vector<D>],
+    distance: f64,
+    restitution: f64,
+    out: &mut [Vector<D>],
+) {
+    let d2 = distance * distance;
+    out.par_iter_mut().enumerate().for_each(|(i, du)| {
+        *du = Vector::<D>::zeros();
+        if stencil.kind[i] != Kind::Fluid {
+            return;
+        }
+        for &j in stencil.neighbours.of(i) {
+            let r_ij = stencil.r_ij(i, j);
+            let r2 = r_ij.norm_squared();
+            if r2 >= d2 || r2 == 0.0 {
+                continue;
+            }
+            let e_ij = r_ij / r2.sqrt();
+            let approach = (velocity[j] - velocity[i]).dot(&e_ij);
+            if approach >= 0.0 {
+                continue;
+            }
+            let share = if stencil.kind[j] == Kind::Fluid { 0.5 } else { 1.0 };
+            *du += e_ij * ((1.0 + restitution) * share * approach);
+        }
+    });
+}

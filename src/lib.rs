@@ -1,0 +1,1 @@
+//! Holder crate for the workspace-level validation tests (`tests/`) and benches (`benches/`).
