@@ -43,6 +43,7 @@ pub mod operators;
 pub mod output;
 pub mod particles;
 pub mod ppe;
+pub mod run;
 pub mod space;
 pub mod step;
 pub mod weight;

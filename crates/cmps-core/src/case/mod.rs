@@ -24,9 +24,7 @@ impl std::fmt::Display for Problem {
 impl Case {
     /// Parses TOML text. Syntax errors, unknown keys and wrong types name the line.
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        let case: Case = toml::from_str(text).map_err(parse_error)?;
-        case.check()?;
-        Ok(case)
+        Self::from_toml_str_with_overrides(text, &[])
     }
 
     /// Reads and parses a case file.
@@ -39,25 +37,30 @@ impl Case {
         })
     }
 
-    /// Parses TOML text after applying overrides `(key.path, value)`, where value is TOML
-    /// (`0.002`, `"cmps"`, `[0, -9.81]`) or, failing that, a bare string.
-    pub fn from_toml_str_with_overrides(text: &str, overrides: &[(String, String)]) -> Result<Self> {
+    /// Parses TOML text with overrides but without the value checks (for `cmps check`, which
+    /// lists every problem with [`Case::problems`]).
+    pub fn parse_unchecked(text: &str, overrides: &[(String, String)]) -> Result<Self> {
+        if overrides.is_empty() {
+            return toml::from_str(text).map_err(parse_error);
+        }
         let mut table = parse_table(text)?;
         for (key, value) in overrides {
             set_key(&mut table, key, value)?;
         }
-        Self::from_table(table)
+        toml::Value::Table(table).try_into().map_err(parse_error)
+    }
+
+    /// Parses TOML text after applying overrides `(key.path, value)`, where value is TOML
+    /// (`0.002`, `"cmps"`, `[0, -9.81]`) or, failing that, a bare string.
+    pub fn from_toml_str_with_overrides(text: &str, overrides: &[(String, String)]) -> Result<Self> {
+        let case = Self::parse_unchecked(text, overrides)?;
+        case.check()?;
+        Ok(case)
     }
 
     /// This case with overrides applied (round trip through TOML, so the same checks apply).
     pub fn with_overrides(&self, overrides: &[(String, String)]) -> Result<Self> {
         Self::from_toml_str_with_overrides(&self.to_toml(), overrides)
-    }
-
-    fn from_table(table: toml::Table) -> Result<Self> {
-        let case: Case = toml::Value::Table(table).try_into().map_err(parse_error)?;
-        case.check()?;
-        Ok(case)
     }
 
     /// The case as TOML with every default written out.

@@ -31,7 +31,12 @@ impl DiagnosticsCsv {
         check_header(path, &columns)?;
         let integer = integer_flags(path, &columns, integer_columns)?;
         let file = File::create(path).map_err(|e| OutputError::io(path, e))?;
-        let mut this = Self { path: path.to_path_buf(), writer: BufWriter::new(file), columns, integer };
+        let mut this = Self {
+            path: path.to_path_buf(),
+            writer: BufWriter::new(file),
+            columns,
+            integer,
+        };
         let header = this.columns.join(",");
         this.write_line(&header)?;
         Ok(this)
@@ -45,25 +50,44 @@ impl DiagnosticsCsv {
         let Some(header_end) = text.find('\n') else {
             return Err(OutputError::invalid(path, "no complete header line"));
         };
-        let columns: Vec<String> = text[..header_end].trim_end_matches('\r').split(',').map(str::to_string).collect();
+        let columns: Vec<String> = text[..header_end]
+            .trim_end_matches('\r')
+            .split(',')
+            .map(str::to_string)
+            .collect();
         check_header(path, &columns)?;
         let integer = integer_flags(path, &columns, integer_columns)?;
-        let file = OpenOptions::new().append(true).open(path).map_err(|e| OutputError::io(path, e))?;
+        let file = OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| OutputError::io(path, e))?;
         if !text.ends_with('\n') {
             let complete = text.rfind('\n').map_or(0, |i| i + 1);
-            file.set_len(complete as u64).map_err(|e| OutputError::io(path, e))?;
+            file.set_len(complete as u64)
+                .map_err(|e| OutputError::io(path, e))?;
         }
-        Ok(Self { path: path.to_path_buf(), writer: BufWriter::new(file), columns, integer })
+        Ok(Self {
+            path: path.to_path_buf(),
+            writer: BufWriter::new(file),
+            columns,
+            integer,
+        })
     }
 
     /// Removes the rows from the first one whose `column` value is greater than `value` (or NaN,
     /// or unreadable) on, so a run resumed from a checkpoint at time `value` does not repeat rows.
     pub fn truncate_after(&mut self, column: &str, value: f64) -> OutputResult<()> {
         let Some(index) = self.columns.iter().position(|c| c == column) else {
-            return Err(OutputError::invalid(&self.path, format!("no column {column:?}")));
+            return Err(OutputError::invalid(
+                &self.path,
+                format!("no column {column:?}"),
+            ));
         };
-        self.writer.flush().map_err(|e| OutputError::io(&self.path, e))?;
-        let text = std::fs::read_to_string(&self.path).map_err(|e| OutputError::io(&self.path, e))?;
+        self.writer
+            .flush()
+            .map_err(|e| OutputError::io(&self.path, e))?;
+        let text =
+            std::fs::read_to_string(&self.path).map_err(|e| OutputError::io(&self.path, e))?;
         let mut offset = text.find('\n').map_or(text.len(), |i| i + 1);
         for line in text[offset..].split_inclusive('\n') {
             let keep = line
@@ -77,7 +101,10 @@ impl DiagnosticsCsv {
             }
             offset += line.len();
         }
-        self.writer.get_ref().set_len(offset as u64).map_err(|e| OutputError::io(&self.path, e))
+        self.writer
+            .get_ref()
+            .set_len(offset as u64)
+            .map_err(|e| OutputError::io(&self.path, e))
     }
 
     /// Appends one row (one value per column, in header order) and flushes it to the file.
@@ -85,11 +112,18 @@ impl DiagnosticsCsv {
         if values.len() != self.columns.len() {
             return Err(OutputError::invalid(
                 &self.path,
-                format!("row of {} values for {} columns", values.len(), self.columns.len()),
+                format!(
+                    "row of {} values for {} columns",
+                    values.len(),
+                    self.columns.len()
+                ),
             ));
         }
-        let fields: Vec<String> =
-            values.iter().zip(&self.integer).map(|(&x, &integer)| format_value(x, integer)).collect();
+        let fields: Vec<String> = values
+            .iter()
+            .zip(&self.integer)
+            .map(|(&x, &integer)| format_value(x, integer))
+            .collect();
         self.write_line(&fields.join(","))
     }
 
@@ -128,7 +162,12 @@ pub fn read_csv(path: &Path) -> OutputResult<(Vec<String>, Vec<Vec<f64>>)> {
         if row.len() != columns.len() {
             return Err(OutputError::invalid(
                 path,
-                format!("line {}: {} values for {} columns", i + 2, row.len(), columns.len()),
+                format!(
+                    "line {}: {} values for {} columns",
+                    i + 2,
+                    row.len(),
+                    columns.len()
+                ),
             ));
         }
         rows.push(row);
@@ -155,17 +194,33 @@ fn check_header(path: &Path, columns: &[String]) -> OutputResult<()> {
             return Err(OutputError::invalid(path, format!("bad column name {c:?}")));
         }
         if columns[..i].contains(c) {
-            return Err(OutputError::invalid(path, format!("duplicate column {c:?}")));
+            return Err(OutputError::invalid(
+                path,
+                format!("duplicate column {c:?}"),
+            ));
         }
     }
     Ok(())
 }
 
-fn integer_flags(path: &Path, columns: &[String], integer_columns: &[&str]) -> OutputResult<Vec<bool>> {
-    if let Some(unknown) = integer_columns.iter().find(|name| !columns.iter().any(|c| c == *name)) {
-        return Err(OutputError::invalid(path, format!("integer column {unknown:?} is not a column")));
+fn integer_flags(
+    path: &Path,
+    columns: &[String],
+    integer_columns: &[&str],
+) -> OutputResult<Vec<bool>> {
+    if let Some(unknown) = integer_columns
+        .iter()
+        .find(|name| !columns.iter().any(|c| c == *name))
+    {
+        return Err(OutputError::invalid(
+            path,
+            format!("integer column {unknown:?} is not a column"),
+        ));
     }
-    Ok(columns.iter().map(|c| integer_columns.contains(&c.as_str())).collect())
+    Ok(columns
+        .iter()
+        .map(|c| integer_columns.contains(&c.as_str()))
+        .collect())
 }
 
 #[cfg(test)]
@@ -187,7 +242,9 @@ mod tests {
 
     fn same(a: &[Vec<f64>], b: &[Vec<f64>]) -> bool {
         a.len() == b.len()
-            && a.iter().zip(b).all(|(x, y)| x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()))
+            && a.iter().zip(b).all(|(x, y)| {
+                x.len() == y.len() && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
+            })
     }
 
     #[test]
@@ -222,8 +279,12 @@ mod tests {
             }
         }
         // A crash mid-row leaves a partial last line.
-        let mut f = OpenOptions::new().append(true).open(&path).map_err(|e| OutputError::io(&path, e))?;
-        f.write_all(b"40,4e-").map_err(|e| OutputError::io(&path, e))?;
+        let mut f = OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .map_err(|e| OutputError::io(&path, e))?;
+        f.write_all(b"40,4e-")
+            .map_err(|e| OutputError::io(&path, e))?;
         drop(f);
 
         let mut csv = DiagnosticsCsv::open_append(&path, &INTEGERS)?;
@@ -247,7 +308,10 @@ mod tests {
         assert!(DiagnosticsCsv::create(&path, &["a,b"], &[]).is_err());
         assert!(DiagnosticsCsv::create(&path, &["a"], &["b"]).is_err());
         let mut csv = DiagnosticsCsv::create(&path, &["a", "b"], &[])?;
-        assert!(matches!(csv.write_row(&[1.0]), Err(OutputError::Invalid { .. })));
+        assert!(matches!(
+            csv.write_row(&[1.0]),
+            Err(OutputError::Invalid { .. })
+        ));
         assert!(DiagnosticsCsv::open_append(&test_path("missing.csv"), &[]).is_err());
         std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
     }

@@ -30,15 +30,24 @@ pub enum OutputError {
 
 impl OutputError {
     pub(crate) fn hdf5(path: &std::path::Path, what: &str, err: impl std::fmt::Display) -> Self {
-        Self::Hdf5 { path: path.display().to_string(), message: format!("{what}: {err}") }
+        Self::Hdf5 {
+            path: path.display().to_string(),
+            message: format!("{what}: {err}"),
+        }
     }
 
     pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
-        Self::Io { path: path.display().to_string(), source }
+        Self::Io {
+            path: path.display().to_string(),
+            source,
+        }
     }
 
     pub(crate) fn invalid(path: &std::path::Path, message: impl Into<String>) -> Self {
-        Self::Invalid { path: path.display().to_string(), message: message.into() }
+        Self::Invalid {
+            path: path.display().to_string(),
+            message: message.into(),
+        }
     }
 }
 
@@ -52,5 +61,8 @@ pub(crate) fn test_path(name: &str) -> std::path::PathBuf {
         .map(|d| d.as_nanos())
         .unwrap_or(0);
     let k = COUNTER.fetch_add(1, Ordering::Relaxed);
-    std::env::temp_dir().join(format!("cmps-test-{}-{nanos}-{k}-{name}", std::process::id()))
+    std::env::temp_dir().join(format!(
+        "cmps-test-{}-{nanos}-{k}-{name}",
+        std::process::id()
+    ))
 }

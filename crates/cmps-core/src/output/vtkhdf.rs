@@ -105,7 +105,12 @@ impl ParticleFile {
     pub fn create(path: &Path) -> OutputResult<Self> {
         let file = File::create(path).context(path, "creating the file")?;
         let layout = Layout::create(&file).context(path, "creating the VTKHDF layout")?;
-        let mut this = Self { path: path.to_path_buf(), file, layout, extent: Extent::default() };
+        let mut this = Self {
+            path: path.to_path_buf(),
+            file,
+            layout,
+            extent: Extent::default(),
+        };
         this.flush()?;
         Ok(this)
     }
@@ -117,8 +122,15 @@ impl ParticleFile {
         let layout = Layout::open(path, &file)?;
         let frames = layout.frame_count(path)?;
         let extent = layout.extent(path, frames)?;
-        let mut this = Self { path: path.to_path_buf(), file, layout, extent };
-        this.layout.shrink_to(&this.extent).context(path, "discarding uncommitted frame data")?;
+        let mut this = Self {
+            path: path.to_path_buf(),
+            file,
+            layout,
+            extent,
+        };
+        this.layout
+            .shrink_to(&this.extent)
+            .context(path, "discarding uncommitted frame data")?;
         this.flush()?;
         Ok(this)
     }
@@ -128,12 +140,17 @@ impl ParticleFile {
     /// are kept in the order they were written; the file does not shrink on disk.
     pub fn truncate_after(&mut self, time: f64) -> OutputResult<()> {
         let times = self.times()?;
-        let keep = times.iter().position(|t| !(*t <= time)).unwrap_or(times.len());
+        let keep = times
+            .iter()
+            .position(|&t| t > time || t.is_nan() || time.is_nan())
+            .unwrap_or(times.len());
         if keep == self.extent.frames {
             return Ok(());
         }
         let extent = self.layout.extent(&self.path, keep)?;
-        self.layout.shrink_to(&extent).context(&self.path, "truncating frames")?;
+        self.layout
+            .shrink_to(&extent)
+            .context(&self.path, "truncating frames")?;
         self.extent = extent;
         self.flush()
     }
@@ -146,7 +163,10 @@ impl ParticleFile {
         particles: &Particles<D>,
     ) -> OutputResult<()> {
         if D > 3 {
-            return Err(OutputError::invalid(&self.path, format!("cannot write {D}-dimensional particles")));
+            return Err(OutputError::invalid(
+                &self.path,
+                format!("cannot write {D}-dimensional particles"),
+            ));
         }
         let n = particles.len();
         let lengths = [
@@ -159,10 +179,15 @@ impl ParticleFile {
         if lengths.iter().any(|&len| len != n) {
             return Err(OutputError::invalid(
                 &self.path,
-                format!("particle fields have different lengths: {n} positions, {lengths:?} others"),
+                format!(
+                    "particle fields have different lengths: {n} positions, {lengths:?} others"
+                ),
             ));
         }
-        let next = self.layout.append(&self.extent, time, particles).context(&self.path, "writing a frame")?;
+        let next = self
+            .layout
+            .append(&self.extent, time, particles)
+            .context(&self.path, "writing a frame")?;
         self.extent = next;
         self.flush()
     }
@@ -174,7 +199,8 @@ impl ParticleFile {
 
     /// Times of the frames in the file, in order.
     pub fn times(&self) -> OutputResult<Vec<f64>> {
-        read_range(&self.layout.values, 0, self.extent.frames).context(&self.path, "reading Steps/Values")
+        read_range(&self.layout.values, 0, self.extent.frames)
+            .context(&self.path, "reading Steps/Values")
     }
 
     /// The file's path.
@@ -202,25 +228,43 @@ pub fn read_frame(path: &Path, index: usize) -> OutputResult<FrameData> {
     let layout = Layout::open(path, &file)?;
     let frames = layout.frame_count(path)?;
     if index >= frames {
-        return Err(OutputError::invalid(path, format!("frame {index} requested, the file has {frames}")));
+        return Err(OutputError::invalid(
+            path,
+            format!("frame {index} requested, the file has {frames}"),
+        ));
     }
-    let part = to_index(path, read_one(&layout.part_offsets, index), "Steps/PartOffsets")?;
-    let n = to_index(path, read_one(&layout.number_of_points, part), "NumberOfPoints")?;
-    let first = to_index(path, read_one(&layout.point_offsets, index), "Steps/PointOffsets")?;
+    let part = to_index(
+        path,
+        read_one(&layout.part_offsets, index),
+        "Steps/PartOffsets",
+    )?;
+    let n = to_index(
+        path,
+        read_one(&layout.number_of_points, part),
+        "NumberOfPoints",
+    )?;
+    let first = to_index(
+        path,
+        read_one(&layout.point_offsets, index),
+        "Steps/PointOffsets",
+    )?;
     let mut frame = FrameData {
         time: read_one(&layout.values, index).context(path, "reading Steps/Values")?,
         position: read_rows(&layout.points, first, n).context(path, "reading Points")?,
         ..FrameData::default()
     };
-    for ((name, _), (data, offsets)) in
-        POINT_ARRAYS.iter().zip(layout.point_data.iter().zip(&layout.point_data_offsets))
+    for ((name, _), (data, offsets)) in POINT_ARRAYS
+        .iter()
+        .zip(layout.point_data.iter().zip(&layout.point_data_offsets))
     {
         let at = to_index(path, read_one(offsets, index), name)?;
         let what = format!("reading PointData/{name}");
         match *name {
             "velocity" => frame.velocity = read_rows(data, at, n).context(path, &what)?,
             "pressure" => frame.pressure = read_range(data, at, n).context(path, &what)?,
-            "number_density" => frame.number_density = read_range(data, at, n).context(path, &what)?,
+            "number_density" => {
+                frame.number_density = read_range(data, at, n).context(path, &what)?
+            }
             "kind" => frame.kind = read_range(data, at, n).context(path, &what)?,
             _ => frame.free_surface = read_range(data, at, n).context(path, &what)?,
         }
@@ -273,9 +317,14 @@ impl Layout {
     /// Creates the groups, attributes and (empty) datasets in a new file.
     fn create(file: &File) -> hdf5::Result<Self> {
         let root = file.create_group("VTKHDF")?;
-        root.new_attr_builder().with_data(&VERSION[..]).create("Version")?;
-        let kind = FixedAscii::<8>::from_ascii(TYPE).map_err(|e| hdf5::Error::from(e.to_string()))?;
-        root.new_attr::<FixedAscii<8>>().create("Type")?.write_scalar(&kind)?;
+        root.new_attr_builder()
+            .with_data(&VERSION[..])
+            .create("Version")?;
+        let kind =
+            FixedAscii::<8>::from_ascii(TYPE).map_err(|e| hdf5::Error::from(e.to_string()))?;
+        root.new_attr::<FixedAscii<8>>()
+            .create("Type")?
+            .write_scalar(&kind)?;
 
         let number_of_points = new_1d::<i64>(&root, "NumberOfPoints", FRAME_CHUNK)?;
         let points = new_2d::<f64>(&root, "Points", 3, PARTICLE_CHUNK)?;
@@ -284,7 +333,11 @@ impl Layout {
             let group = root.create_group(name)?;
             topologies.push(Topology {
                 number_of_cells: new_1d::<i64>(&group, "NumberOfCells", FRAME_CHUNK)?,
-                number_of_connectivity_ids: new_1d::<i64>(&group, "NumberOfConnectivityIds", FRAME_CHUNK)?,
+                number_of_connectivity_ids: new_1d::<i64>(
+                    &group,
+                    "NumberOfConnectivityIds",
+                    FRAME_CHUNK,
+                )?,
                 offsets: new_1d::<i64>(&group, "Offsets", PARTICLE_CHUNK)?,
                 connectivity: new_1d::<i64>(&group, "Connectivity", PARTICLE_CHUNK)?,
             });
@@ -302,7 +355,10 @@ impl Layout {
         root.create_group("FieldData")?;
 
         let steps = root.create_group("Steps")?;
-        steps.new_attr::<i64>().create("NSteps")?.write_scalar(&0_i64)?;
+        steps
+            .new_attr::<i64>()
+            .create("NSteps")?
+            .write_scalar(&0_i64)?;
         let offsets_group = steps.create_group("PointDataOffsets")?;
         let mut point_data_offsets = Vec::with_capacity(POINT_ARRAYS.len());
         for (name, _) in POINT_ARRAYS {
@@ -318,7 +374,12 @@ impl Layout {
             number_of_parts: new_1d::<i64>(&steps, "NumberOfParts", FRAME_CHUNK)?,
             point_offsets: new_1d::<i64>(&steps, "PointOffsets", FRAME_CHUNK)?,
             cell_offsets: new_2d::<i64>(&steps, "CellOffsets", TOPOLOGIES.len(), FRAME_CHUNK)?,
-            connectivity_id_offsets: new_2d::<i64>(&steps, "ConnectivityIdOffsets", TOPOLOGIES.len(), FRAME_CHUNK)?,
+            connectivity_id_offsets: new_2d::<i64>(
+                &steps,
+                "ConnectivityIdOffsets",
+                TOPOLOGIES.len(),
+                FRAME_CHUNK,
+            )?,
             point_data_offsets,
             steps,
         })
@@ -326,23 +387,42 @@ impl Layout {
 
     /// Opens the layout of an existing file, checking that it is a transient VTKHDF `PolyData`.
     fn open(path: &Path, file: &File) -> OutputResult<Self> {
-        let not_ours = |what: &str| OutputError::invalid(path, format!("not a cmps VTKHDF particle file: {what}"));
-        let root = file.group("VTKHDF").map_err(|_| not_ours("no /VTKHDF group"))?;
+        let not_ours = |what: &str| {
+            OutputError::invalid(path, format!("not a cmps VTKHDF particle file: {what}"))
+        };
+        let root = file
+            .group("VTKHDF")
+            .map_err(|_| not_ours("no /VTKHDF group"))?;
         let kind = root
             .attr("Type")
             .and_then(|a| a.read_scalar::<FixedAscii<8>>())
             .map_err(|_| not_ours("no readable Type attribute"))?;
         if kind.as_str() != TYPE {
-            return Err(not_ours(&format!("Type is {:?}, not {TYPE:?}", kind.as_str())));
+            return Err(not_ours(&format!(
+                "Type is {:?}, not {TYPE:?}",
+                kind.as_str()
+            )));
         }
-        let version: Vec<i64> =
-            root.attr("Version").and_then(|a| a.read_raw()).map_err(|_| not_ours("no readable Version attribute"))?;
+        let version: Vec<i64> = root
+            .attr("Version")
+            .and_then(|a| a.read_raw())
+            .map_err(|_| not_ours("no readable Version attribute"))?;
         if version.first() != Some(&VERSION[0]) {
-            return Err(not_ours(&format!("VTKHDF version {version:?}, expected {}.x", VERSION[0])));
+            return Err(not_ours(&format!(
+                "VTKHDF version {version:?}, expected {}.x",
+                VERSION[0]
+            )));
         }
-        let group = |parent: &Group, name: &str| parent.group(name).map_err(|_| not_ours(&format!("no group {name}")));
-        let dataset =
-            |parent: &Group, name: &str| parent.dataset(name).map_err(|_| not_ours(&format!("no dataset {name}")));
+        let group = |parent: &Group, name: &str| {
+            parent
+                .group(name)
+                .map_err(|_| not_ours(&format!("no group {name}")))
+        };
+        let dataset = |parent: &Group, name: &str| {
+            parent
+                .dataset(name)
+                .map_err(|_| not_ours(&format!("no dataset {name}")))
+        };
 
         let mut topologies = Vec::with_capacity(TOPOLOGIES.len());
         for name in TOPOLOGIES {
@@ -381,7 +461,11 @@ impl Layout {
 
     /// The committed frame count, `Steps/NSteps`.
     fn frame_count(&self, path: &Path) -> OutputResult<usize> {
-        let n = self.steps.attr("NSteps").and_then(|a| a.read_scalar::<i64>()).context(path, "reading Steps/NSteps")?;
+        let n = self
+            .steps
+            .attr("NSteps")
+            .and_then(|a| a.read_scalar::<i64>())
+            .context(path, "reading Steps/NSteps")?;
         to_index(path, Ok(n), "Steps/NSteps")
     }
 
@@ -394,11 +478,16 @@ impl Layout {
         let part = index(&self.part_offsets, last, "Steps/PartOffsets")?;
         let parts = part + index(&self.number_of_parts, last, "Steps/NumberOfParts")?;
         if parts != part + 1 {
-            return Err(OutputError::invalid(path, "a frame with more than one part: not written by cmps"));
+            return Err(OutputError::invalid(
+                path,
+                "a frame with more than one part: not written by cmps",
+            ));
         }
         let vertices = &self.topologies[0];
-        let cell_row = read_row(&self.cell_offsets, last).context(path, "reading Steps/CellOffsets")?;
-        let conn_row = read_row(&self.connectivity_id_offsets, last).context(path, "reading Steps/ConnectivityIdOffsets")?;
+        let cell_row =
+            read_row(&self.cell_offsets, last).context(path, "reading Steps/CellOffsets")?;
+        let conn_row = read_row(&self.connectivity_id_offsets, last)
+            .context(path, "reading Steps/ConnectivityIdOffsets")?;
         Ok(Extent {
             frames,
             parts,
@@ -407,17 +496,27 @@ impl Layout {
             vertices: to_index(path, Ok(cell_row[0]), "Steps/CellOffsets")?
                 + index(&vertices.number_of_cells, part, "Vertices/NumberOfCells")?,
             connectivity: to_index(path, Ok(conn_row[0]), "Steps/ConnectivityIdOffsets")?
-                + index(&vertices.number_of_connectivity_ids, part, "Vertices/NumberOfConnectivityIds")?,
+                + index(
+                    &vertices.number_of_connectivity_ids,
+                    part,
+                    "Vertices/NumberOfConnectivityIds",
+                )?,
         })
     }
 
     /// Resizes every dataset to exactly what `extent` occupies and sets `NSteps` to match.
     fn shrink_to(&self, extent: &Extent) -> hdf5::Result<()> {
-        self.steps.attr("NSteps")?.write_scalar(&(extent.frames as i64))?;
+        self.steps
+            .attr("NSteps")?
+            .write_scalar(&(extent.frames as i64))?;
         self.number_of_points.resize(extent.parts)?;
         self.points.resize((extent.points, 3))?;
         for (k, topology) in self.topologies.iter().enumerate() {
-            let (cells, connectivity) = if k == 0 { (extent.vertices, extent.connectivity) } else { (0, 0) };
+            let (cells, connectivity) = if k == 0 {
+                (extent.vertices, extent.connectivity)
+            } else {
+                (0, 0)
+            };
             topology.number_of_cells.resize(extent.parts)?;
             topology.number_of_connectivity_ids.resize(extent.parts)?;
             topology.offsets.resize(cells + extent.parts)?;
@@ -429,11 +528,18 @@ impl Layout {
                 Field::Scalar | Field::Byte => data.resize(extent.points)?,
             }
         }
-        for ds in [&self.values, &self.part_offsets, &self.number_of_parts, &self.point_offsets] {
+        for ds in [
+            &self.values,
+            &self.part_offsets,
+            &self.number_of_parts,
+            &self.point_offsets,
+        ] {
             ds.resize(extent.frames)?;
         }
-        self.cell_offsets.resize((extent.frames, TOPOLOGIES.len()))?;
-        self.connectivity_id_offsets.resize((extent.frames, TOPOLOGIES.len()))?;
+        self.cell_offsets
+            .resize((extent.frames, TOPOLOGIES.len()))?;
+        self.connectivity_id_offsets
+            .resize((extent.frames, TOPOLOGIES.len()))?;
         for ds in &self.point_data_offsets {
             ds.resize(extent.frames)?;
         }
@@ -441,7 +547,12 @@ impl Layout {
     }
 
     /// Appends a frame after `at` and commits it by setting `NSteps`; returns the new extent.
-    fn append<const D: usize>(&self, at: &Extent, time: f64, particles: &Particles<D>) -> hdf5::Result<Extent> {
+    fn append<const D: usize>(
+        &self,
+        at: &Extent,
+        time: f64,
+        particles: &Particles<D>,
+    ) -> hdf5::Result<Extent> {
         let n = particles.len();
         let n_id = n as i64;
         let pad = |v: &nalgebra::SVector<f64, D>| -> [f64; 3] {
@@ -451,7 +562,8 @@ impl Layout {
             }
             out
         };
-        let flat = |vs: &[nalgebra::SVector<f64, D>]| -> Vec<f64> { vs.iter().flat_map(pad).collect() };
+        let flat =
+            |vs: &[nalgebra::SVector<f64, D>]| -> Vec<f64> { vs.iter().flat_map(pad).collect() };
 
         // Geometry and point data of the new part.
         append_1d(&self.number_of_points, at.parts, &[n_id])?;
@@ -466,7 +578,11 @@ impl Layout {
                     append_1d(data, at.points, &codes)?
                 }
                 _ => {
-                    let flags: Vec<u8> = particles.free_surface.iter().map(|&f| u8::from(f)).collect();
+                    let flags: Vec<u8> = particles
+                        .free_surface
+                        .iter()
+                        .map(|&f| u8::from(f))
+                        .collect();
                     append_1d(data, at.points, &flags)?
                 }
             }
@@ -492,13 +608,25 @@ impl Layout {
         append_1d(&self.part_offsets, step, &[at.parts as i64])?;
         append_1d(&self.number_of_parts, step, &[1_i64])?;
         append_1d(&self.point_offsets, step, &[at.points as i64])?;
-        append_rows(&self.cell_offsets, step, &[at.vertices as i64, 0, 0, 0], TOPOLOGIES.len())?;
-        append_rows(&self.connectivity_id_offsets, step, &[at.connectivity as i64, 0, 0, 0], TOPOLOGIES.len())?;
+        append_rows(
+            &self.cell_offsets,
+            step,
+            &[at.vertices as i64, 0, 0, 0],
+            TOPOLOGIES.len(),
+        )?;
+        append_rows(
+            &self.connectivity_id_offsets,
+            step,
+            &[at.connectivity as i64, 0, 0, 0],
+            TOPOLOGIES.len(),
+        )?;
         for ds in &self.point_data_offsets {
             append_1d(ds, step, &[at.points as i64])?;
         }
         // Commit.
-        self.steps.attr("NSteps")?.write_scalar(&((step + 1) as i64))?;
+        self.steps
+            .attr("NSteps")?
+            .write_scalar(&((step + 1) as i64))?;
         Ok(Extent {
             frames: step + 1,
             parts: at.parts + 1,
@@ -511,12 +639,25 @@ impl Layout {
 
 /// An empty 1D dataset that can grow without limit.
 fn new_1d<T: H5Type>(group: &Group, name: &str, chunk: usize) -> hdf5::Result<Dataset> {
-    group.new_dataset::<T>().shape(0..).chunk(chunk).create(name)
+    group
+        .new_dataset::<T>()
+        .shape(0..)
+        .chunk(chunk)
+        .create(name)
 }
 
 /// An empty `(rows, columns)` dataset whose rows can grow without limit.
-fn new_2d<T: H5Type>(group: &Group, name: &str, columns: usize, chunk: usize) -> hdf5::Result<Dataset> {
-    group.new_dataset::<T>().shape((0.., columns)).chunk((chunk, columns)).create(name)
+fn new_2d<T: H5Type>(
+    group: &Group,
+    name: &str,
+    columns: usize,
+    chunk: usize,
+) -> hdf5::Result<Dataset> {
+    group
+        .new_dataset::<T>()
+        .shape((0.., columns))
+        .chunk((chunk, columns))
+        .create(name)
 }
 
 /// Resizes a 1D dataset to `at + data.len()` and writes `data` from `at`.
@@ -550,13 +691,16 @@ fn read_range<T: H5Type + Clone>(ds: &Dataset, start: usize, len: usize) -> hdf5
 
 /// Entry `i` of a 1D dataset.
 fn read_one<T: H5Type + Clone>(ds: &Dataset, i: usize) -> hdf5::Result<T> {
-    read_range(ds, i, 1)?.pop().ok_or_else(|| hdf5::Error::from("empty read"))
+    read_range(ds, i, 1)?
+        .pop()
+        .ok_or_else(|| hdf5::Error::from("empty read"))
 }
 
 /// Row `i` of a `(rows, 4)` offsets dataset.
 fn read_row(ds: &Dataset, i: usize) -> hdf5::Result<[i64; 4]> {
     let row = ds.read_slice_1d::<i64, _>((i, ..))?.to_vec();
-    row.try_into().map_err(|r: Vec<i64>| hdf5::Error::from(format!("row of {} entries, expected 4", r.len())))
+    row.try_into()
+        .map_err(|r: Vec<i64>| hdf5::Error::from(format!("row of {} entries, expected 4", r.len())))
 }
 
 /// Rows `start .. start + rows` of a `(rows, 3)` dataset.
@@ -568,7 +712,11 @@ fn read_rows(ds: &Dataset, start: usize, rows: usize) -> hdf5::Result<Vec<[f64; 
     if block.ncols() != 3 {
         return Err(format!("{} columns, expected 3", block.ncols()).into());
     }
-    Ok(block.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+    Ok(block
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1], r[2]])
+        .collect())
 }
 
 /// A stored count or offset as an index; negative values mean a corrupt file.
@@ -629,7 +777,11 @@ mod tests {
     }
 
     fn frames_2d() -> Vec<(f64, Particles<2>)> {
-        vec![(0.0, particles(5, 0.0)), (0.25, particles(3, 7.0)), (0.5, particles(4, 11.0))]
+        vec![
+            (0.0, particles(5, 0.0)),
+            (0.25, particles(3, 7.0)),
+            (0.5, particles(4, 11.0)),
+        ]
     }
 
     #[test]
@@ -648,7 +800,10 @@ mod tests {
         for (i, (t, p)) in frames.iter().enumerate() {
             assert_eq!(read_frame(&path, i)?, expected(*t, p), "frame {i}");
         }
-        assert!(matches!(read_frame(&path, 3), Err(OutputError::Invalid { .. })));
+        assert!(matches!(
+            read_frame(&path, 3),
+            Err(OutputError::Invalid { .. })
+        ));
         std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
     }
 
@@ -725,7 +880,11 @@ mod tests {
             file.write_frame(frames[1].0, &frames[1].1)?;
             // Simulate a crash after a frame's data went out but before NSteps was bumped.
             file.write_frame(frames[2].0, &frames[2].1)?;
-            file.layout.steps.attr("NSteps").and_then(|a| a.write_scalar(&2_i64)).context(&path, "test")?;
+            file.layout
+                .steps
+                .attr("NSteps")
+                .and_then(|a| a.write_scalar(&2_i64))
+                .context(&path, "test")?;
             file.flush()?;
         }
         assert_eq!(read_times(&path)?, vec![0.0, 0.25]);
@@ -746,13 +905,19 @@ mod tests {
         file.write_frame(0.0, &Particles::<2>::default())?;
         let mut bad = particles::<2>(3, 0.0);
         bad.pressure.pop();
-        assert!(matches!(file.write_frame(0.1, &bad), Err(OutputError::Invalid { .. })));
+        assert!(matches!(
+            file.write_frame(0.1, &bad),
+            Err(OutputError::Invalid { .. })
+        ));
         drop(file);
         assert_eq!(read_frame(&path, 0)?, FrameData::default());
         std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))?;
 
         let missing = test_path("missing.vtkhdf");
-        assert!(matches!(ParticleFile::open_append(&missing), Err(OutputError::Hdf5 { .. })));
+        assert!(matches!(
+            ParticleFile::open_append(&missing),
+            Err(OutputError::Hdf5 { .. })
+        ));
         assert!(read_times(&missing).is_err());
         Ok(())
     }
@@ -775,7 +940,10 @@ mod tests {
         Ok(())
     }
 
-    fn write_fixture<const D: usize>(path: &Path, frames: &[(f64, Particles<D>)]) -> OutputResult<()> {
+    fn write_fixture<const D: usize>(
+        path: &Path,
+        frames: &[(f64, Particles<D>)],
+    ) -> OutputResult<()> {
         let mut file = ParticleFile::create(path)?;
         let mut json = String::from("{\"frames\": [\n");
         for (i, (t, p)) in frames.iter().enumerate() {
@@ -807,20 +975,5 @@ mod tests {
 
     fn list(items: impl Iterator<Item = String>) -> String {
         format!("[{}]", items.collect::<Vec<_>>().join(", "))
-    }
-}
-#[cfg(test)]
-mod tmp_lock_probe {
-    #[test]
-    fn hold_open() {
-        let Some(p) = std::env::var_os("CMPS_HOLD") else { return };
-        let path = std::path::PathBuf::from(p);
-        let mut f = super::ParticleFile::create(&path).unwrap();
-        let mut parts = crate::particles::Particles::<2>::default();
-        parts.push(nalgebra::Vector2::new(1.0, 2.0), nalgebra::Vector2::zeros(), crate::particles::Kind::Fluid);
-        f.write_frame(0.0, &parts).unwrap();
-        f.write_frame(1.0, &parts).unwrap();
-        std::fs::write(path.with_extension("ready"), "").unwrap();
-        std::thread::sleep(std::time::Duration::from_secs(8));
     }
 }

@@ -1,0 +1,89 @@
+//! Still water in a tank (cases/hydrostatic_2d.toml, cases/hydrostatic_3d.toml): after settling,
+//! the pressure of inner fluid particles matches ρ g (y_s − y), y_s the free-surface height.
+
+use cmps_core::case::Case;
+use cmps_core::particles::Kind;
+use cmps_core::step::Simulation;
+
+/// Relative L2 error allowed in the time-averaged pressure of inner particles. MPS pressure
+/// carries a particle-scale noise of a few percent of ρ g h; averaged over the last part of the
+/// run the systematic error (the surface sits half a spacing off, walls are a one-sided stencil)
+/// is what remains, and that is a few percent at 40 particles of depth.
+const PRESSURE_TOLERANCE: f64 = 0.05;
+/// Inner particles: at least this many spacings from the walls and the surface.
+const INNER_MARGIN: f64 = 3.0;
+/// Pressure is averaged over this last fraction of the run.
+const AVERAGE_FRACTION: f64 = 0.3;
+
+fn hydrostatic_error<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> f64 {
+    let text = std::fs::read_to_string(path).expect("case file");
+    let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    let case = Case::from_toml_str_with_overrides(&text, &overrides).expect("valid case");
+    let mut sim = Simulation::<D>::new(&case).expect("simulation");
+    let end = case.time.end;
+    let l0 = case.particles.spacing;
+    let g = case.fluid.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let rho = case.fluid.density;
+    let up = D - 1;
+    let n = sim.particles.len();
+    let mut sum_p = vec![0.0; n];
+    let mut sum_y = vec![0.0; n];
+    let mut samples = 0usize;
+    let mut surface_sum = 0.0;
+    while sim.time() < end * (1.0 - 1e-12) {
+        sim.step().expect("step");
+        assert_eq!(sim.particles.len(), n, "no particle may leave a tank at rest");
+        if sim.time() >= (1.0 - AVERAGE_FRACTION) * end {
+            let p = &sim.particles;
+            let top = (0..n).filter(|&i| p.kind[i] == Kind::Fluid).map(|i| p.position[i][up]).fold(f64::MIN, f64::max);
+            let top_row: Vec<f64> = (0..n)
+                .filter(|&i| p.kind[i] == Kind::Fluid && p.position[i][up] > top - 0.5 * l0)
+                .map(|i| p.position[i][up])
+                .collect();
+            surface_sum += top_row.iter().sum::<f64>() / top_row.len() as f64;
+            for i in 0..n {
+                sum_p[i] += p.pressure[i];
+                sum_y[i] += p.position[i][up];
+            }
+            samples += 1;
+        }
+    }
+    let y_s = surface_sum / samples as f64;
+    let p = &sim.particles;
+    let tank = case.wall[0].tank.as_ref().expect("tank wall");
+    let (mut err2, mut ref2, mut count) = (0.0, 0.0, 0);
+    for i in 0..n {
+        if p.kind[i] != Kind::Fluid {
+            continue;
+        }
+        let x = &p.position[i];
+        let y = sum_y[i] / samples as f64;
+        let inner = (0..D).all(|k| x[k] > tank.min[k] + INNER_MARGIN * l0)
+            && (0..up).all(|k| x[k] < tank.max[k] - INNER_MARGIN * l0)
+            && y < y_s - INNER_MARGIN * l0;
+        if !inner {
+            continue;
+        }
+        let expected = rho * g * (y_s - y);
+        let measured = sum_p[i] / samples as f64;
+        err2 += (measured - expected).powi(2);
+        ref2 += expected.powi(2);
+        count += 1;
+    }
+    assert!(count > 10, "too few inner particles ({count})");
+    let error = (err2 / ref2).sqrt();
+    println!("{path}: relative L2 pressure error {error:.4} over {count} inner particles, y_s = {y_s:.4} m");
+    error
+}
+
+#[test]
+fn hydrostatic_2d_pressure_matches_rho_g_depth() {
+    let error = hydrostatic_error::<2>("cases/hydrostatic_2d.toml", &[]);
+    assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
+}
+
+#[test]
+fn hydrostatic_3d_pressure_matches_rho_g_depth() {
+    let error = hydrostatic_error::<3>("cases/hydrostatic_3d.toml", &[]);
+    assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
+}
