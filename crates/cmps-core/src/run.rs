@@ -71,6 +71,58 @@ impl AnySimulation {
         each_dimension!(self, s => s.particles.len())
     }
 
+    /// Positions as a flat row-major N × D array.
+    pub fn positions(&self) -> Vec<f64> {
+        each_dimension!(self, s => s.particles.position.iter().flat_map(|x| x.iter().copied()).collect())
+    }
+
+    /// Velocities as a flat row-major N × D array.
+    pub fn velocities(&self) -> Vec<f64> {
+        each_dimension!(self, s => s.particles.velocity.iter().flat_map(|x| x.iter().copied()).collect())
+    }
+
+    pub fn pressure(&self) -> &[f64] {
+        each_dimension!(self, s => &s.particles.pressure)
+    }
+
+    pub fn number_density(&self) -> &[f64] {
+        each_dimension!(self, s => &s.particles.number_density)
+    }
+
+    /// Particle kinds as their codes ([`crate::particles::Kind::code`]).
+    pub fn kind_codes(&self) -> Vec<u8> {
+        each_dimension!(self, s => s.particles.kind.iter().map(|k| k.code()).collect())
+    }
+
+    pub fn free_surface(&self) -> &[bool] {
+        each_dimension!(self, s => &s.particles.free_surface)
+    }
+
+    /// Replaces every velocity from a flat row-major N × D array. Only fluid velocities are
+    /// free: wall and dummy particles must keep theirs.
+    pub fn set_velocities(&mut self, flat: &[f64]) -> Result<()> {
+        let d = self.dimension();
+        each_dimension!(self, s => {
+            let p = &mut s.particles;
+            if flat.len() != p.len() * d {
+                return Err(Error::case("velocities", format!("expected {} × {d} values, got {}", p.len(), flat.len())));
+            }
+            if let Some(bad) = flat.iter().position(|v| !v.is_finite()) {
+                return Err(Error::case("velocities", format!("value of particle {} is not finite", bad / d)));
+            }
+            for (i, u) in p.velocity.iter_mut().enumerate() {
+                let new = &flat[i * d..(i + 1) * d];
+                if p.kind[i] != crate::particles::Kind::Fluid && u.iter().zip(new).any(|(a, b)| a != b) {
+                    return Err(Error::case("velocities", format!("particle {i} is a {:?} particle: its velocity is the wall's", p.kind[i])));
+                }
+            }
+            for (i, u) in p.velocity.iter_mut().enumerate() {
+                u.copy_from_slice(&flat[i * d..(i + 1) * d]);
+            }
+            Ok(())
+        })
+    }
+
     /// Appends the current state as one frame.
     pub fn write_frame(&self, file: &mut ParticleFile) -> Result<()> {
         each_dimension!(self, s => file.write_frame(s.time(), &s.particles).map_err(Error::from))

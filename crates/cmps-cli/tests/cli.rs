@@ -1,0 +1,114 @@
+//! The `cmps` binary: exit codes, messages and the files of a run.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn cmps() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cmps"))
+}
+
+fn workspace() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cmps-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn run_writes_frames_diagnostics_and_the_case_as_run() {
+    let out = temp_dir("run");
+    let status = cmps()
+        .arg("run")
+        .arg(workspace().join("cases/dam_break_2d.toml"))
+        .args(["--out", out.to_str().unwrap(), "--end", "0.02", "--set", "particles.spacing=0.01", "--quiet"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let csv = std::fs::read_to_string(out.join("diagnostics.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "step,time,dt,fluid_particles,removed_particles,momentum_x,momentum_y,angular_momentum,kinetic_energy,\
+         max_speed,surface_particles,cg_iterations,cg_residual,wall_seconds"
+    );
+    assert!(csv.lines().count() > 10, "one row per step");
+    let as_run = std::fs::read_to_string(out.join("case.toml")).unwrap();
+    assert!(as_run.contains("spacing = 0.01"), "overrides are in the case as run");
+    assert!(as_run.contains("source_relaxation"), "defaults are written out");
+    let times = cmps_core::output::read_times(&out.join("particles.vtkhdf")).unwrap();
+    assert_eq!(times.len(), 3, "frames at 0, 0.01, 0.02: {times:?}");
+}
+
+#[test]
+fn bad_input_exits_2_with_the_key_named() {
+    let dir = temp_dir("bad");
+    let base = std::fs::read_to_string(workspace().join("cases/dam_break_2d.toml")).unwrap();
+    let cases = [
+        ("spacing = 0.004", "spacing = -0.004", "particles.spacing"),
+        ("[time]", "[time]\nfinish = 3.0", "finish"),
+        ("dimension = 2", "dimension = 4", "domain.dimension"),
+        ("gravity = [0.0, -9.81]", "gravity = [0.0, -9.81, 0.0]", "fluid.gravity"),
+        ("surface_threshold = 0.97", "surface_threshold = \"high\"", "surface_threshold"),
+        ("end = 1.0", "end = 1.0 +", "line"),
+    ];
+    for (n, (from, to, expected)) in cases.iter().enumerate() {
+        let path = dir.join(format!("bad{n}.toml"));
+        std::fs::write(&path, base.replacen(from, to, 1)).unwrap();
+        for command in ["check", "run"] {
+            let mut command_line = cmps();
+            command_line.arg(command).arg(&path);
+            if command == "run" {
+                command_line.args(["--out", dir.join("out").to_str().unwrap()]);
+            }
+            let output = command_line.output().unwrap();
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            assert_eq!(output.status.code(), Some(2), "{command} {to}: {stderr}");
+            assert!(stderr.contains(expected), "{command} {to}: expected `{expected}` in: {stderr}");
+            assert!(!stderr.contains("panicked"), "{stderr}");
+        }
+    }
+}
+
+#[test]
+fn check_lists_every_problem() {
+    let dir = temp_dir("check");
+    let base = std::fs::read_to_string(workspace().join("cases/dam_break_2d.toml")).unwrap();
+    let path = dir.join("two.toml");
+    std::fs::write(&path, base.replacen("density = 1000.0", "density = 0.0", 1).replacen("courant = 0.2", "courant = -1.0", 1)).unwrap();
+    let output = cmps().arg("check").arg(&path).output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr.contains("fluid.density") && stderr.contains("time.courant"), "{stderr}");
+}
+
+#[test]
+fn a_failing_solve_exits_1_with_the_step() {
+    let out = temp_dir("fail");
+    let output = cmps()
+        .arg("run")
+        .arg(workspace().join("cases/dam_break_2d.toml"))
+        .args(["--out", out.to_str().unwrap(), "--set", "particles.spacing=0.01", "--set", "solver.max_iterations=1", "--quiet"])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("step 1") && stderr.contains("did not converge"), "{stderr}");
+    // The frame written before the failure is still readable.
+    let times = cmps_core::output::read_times(&out.join("particles.vtkhdf")).unwrap();
+    assert_eq!(times, vec![0.0]);
+}
+
+#[test]
+fn check_accepts_every_shipped_case() {
+    for entry in std::fs::read_dir(workspace().join("cases")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let output = cmps().arg("check").arg(&path).output().unwrap();
+            assert!(output.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&output.stderr));
+        }
+    }
+}
