@@ -87,3 +87,9 @@ fn hydrostatic_3d_pressure_matches_rho_g_depth() {
     let error = hydrostatic_error::<3>("cases/hydrostatic_3d.toml", &[]);
     assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
 }
+
+#[test]
+fn hydrostatic_2d_cmps_pressure_matches_rho_g_depth() {
+    let error = hydrostatic_error::<2>("cases/hydrostatic_2d.toml", &[("method.pressure_gradient", "\"cmps\"")]);
+    assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
+}

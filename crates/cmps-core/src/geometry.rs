@@ -19,22 +19,24 @@ fn vector<const D: usize>(v: &[f64]) -> Vector<D> {
     Vector::<D>::from_fn(|k, _| v[k])
 }
 
-/// Builds all particles of a validated case: walls first, then fluid.
+/// Builds all particles of a validated case: walls first (with their velocity), then fluid.
 pub fn build<const D: usize>(case: &Case) -> Particles<D> {
     let l0 = case.particles.spacing;
-    let mut boundary: Vec<(Vector<D>, Kind)> = Vec::new();
+    let mut boundary: Vec<(Vector<D>, Kind, Vector<D>)> = Vec::new();
     for wall in &case.wall {
-        boundary.extend(wall_particles::<D>(wall, l0));
+        let u = wall.velocity.as_deref().map(vector::<D>).unwrap_or_else(Vector::<D>::zeros);
+        let seam = wall.polyline.as_ref().map_or([false; 2], |p| [0, p.len() - 1].map(|v| on_periodic_face(case, &p[v])));
+        boundary.extend(wall_particles::<D>(wall, l0, seam).into_iter().map(|(x, kind)| (x, kind, u)));
     }
     // Wall layers before dummy layers, so that a duplicate keeps the wall particle.
-    boundary.sort_by_key(|(_, kind)| *kind as u8);
+    boundary.sort_by_key(|(_, kind, _)| *kind as u8);
     let boundary = deduplicate(boundary, l0);
 
     let mut particles = Particles::<D>::default();
-    for (x, kind) in &boundary {
-        particles.push(*x, Vector::<D>::zeros(), *kind);
+    for (x, kind, u) in &boundary {
+        particles.push(*x, *u, *kind);
     }
-    let points: Vec<Vector<D>> = boundary.iter().map(|(x, _)| *x).collect();
+    let points: Vec<Vector<D>> = boundary.iter().map(|(x, ..)| *x).collect();
     let cutoff = DUPLICATE_DISTANCE * l0;
     let grid = bounding_space(&points, l0).map(|space| CellGrid::build(&points, &space, cutoff));
     let near_boundary = |x: &Vector<D>| -> bool {
@@ -55,6 +57,15 @@ pub fn build<const D: usize>(case: &Case) -> Particles<D> {
     particles
 }
 
+/// Whether a point lies on a face of the domain box across which the box is periodic.
+fn on_periodic_face(case: &Case, point: &[f64]) -> bool {
+    let slack = LATTICE_SLACK * case.particles.spacing;
+    let d = &case.domain;
+    d.periodic.iter().map(|axis| axis.index()).filter(|&k| k < point.len()).any(|k| {
+        (point[k] - d.min[k]).abs() < slack || (point[k] - d.max[k]).abs() < slack
+    })
+}
+
 fn bounding_space<const D: usize>(points: &[Vector<D>], l0: f64) -> Option<Space<D>> {
     let first = points.first()?;
     let (mut min, mut max) = (*first, *first);
@@ -66,8 +77,8 @@ fn bounding_space<const D: usize>(points: &[Vector<D>], l0: f64) -> Option<Space
 }
 
 /// Drops boundary particles that coincide (within DUPLICATE_DISTANCE·l0) with an earlier one.
-fn deduplicate<const D: usize>(candidates: Vec<(Vector<D>, Kind)>, l0: f64) -> Vec<(Vector<D>, Kind)> {
-    let points: Vec<Vector<D>> = candidates.iter().map(|(x, _)| *x).collect();
+fn deduplicate<const D: usize>(candidates: Vec<(Vector<D>, Kind, Vector<D>)>, l0: f64) -> Vec<(Vector<D>, Kind, Vector<D>)> {
+    let points: Vec<Vector<D>> = candidates.iter().map(|(x, ..)| *x).collect();
     let Some(space) = bounding_space(&points, l0) else { return candidates };
     let cutoff = DUPLICATE_DISTANCE * l0;
     let grid = CellGrid::build(&points, &space, cutoff);
@@ -93,11 +104,12 @@ pub fn fill_region<const D: usize>(region: &Region, l0: f64) -> Vec<(Vector<D>, 
                 .collect::<Vec<_>>();
             (points, (min + max) / 2.0, velocity, velocity_gradient)
         }
-        Region::Circle { center, radius, velocity, velocity_gradient } => {
+        Region::Circle { center, radius, lattice_offset, velocity, velocity_gradient } => {
             let c = vector::<D>(center);
-            let reach = (radius / l0).ceil() as usize;
+            let offset = lattice_offset.as_ref().map(|o| vector::<D>(o)).unwrap_or_else(Vector::<D>::zeros);
+            let reach = (radius / l0).ceil() as usize + 1;
             let points = lattice([2 * reach + 1; D])
-                .map(|index| c + Vector::<D>::from_fn(|k, _| (index[k] as f64 - reach as f64) * l0))
+                .map(|index| c + Vector::<D>::from_fn(|k, _| (index[k] as f64 - reach as f64 + offset[k]) * l0))
                 .filter(|x| (x - c).norm() < *radius)
                 .collect::<Vec<_>>();
             (points, c, velocity, velocity_gradient)
@@ -123,14 +135,15 @@ fn lattice<const D: usize>(counts: [usize; D]) -> impl Iterator<Item = [usize; D
     })
 }
 
-fn wall_particles<const D: usize>(wall: &Wall, l0: f64) -> Vec<(Vector<D>, Kind)> {
+/// The particles of one wall; `seam` says which open ends of a polyline lie on a periodic face.
+fn wall_particles<const D: usize>(wall: &Wall, l0: f64, seam: [bool; 2]) -> Vec<(Vector<D>, Kind)> {
     let layers = wall.wall_layers + wall.dummy_layers;
     let kind_of = |layer: usize| if layer < wall.wall_layers { Kind::Wall } else { Kind::Dummy };
     if let Some(points) = &wall.polyline {
         let vertices: Vec<Vector2<f64>> = points.iter().map(|p| Vector2::new(p[0], p[1])).collect();
         (0..layers)
             .flat_map(|layer| {
-                polyline_layer(&vertices, wall.fluid_side, (layer as f64 + 0.5) * l0, l0)
+                polyline_layer(&vertices, wall.fluid_side, (layer as f64 + 0.5) * l0, l0, seam)
                     .into_iter()
                     .map(move |x| (Vector::<D>::from_fn(|k, _| x[k]), kind_of(layer)))
             })
@@ -154,8 +167,12 @@ fn wall_normal(a: &Vector2<f64>, b: &Vector2<f64>, side: Side) -> Vector2<f64> {
 
 /// Points spaced l0 along the polyline offset by `offset` away from the fluid, with mitred
 /// corners. Sampling starts from the corners (interior vertices), so a tank whose sides are
-/// multiples of l0 gets layers aligned with the fluid lattice and filled corners.
-fn polyline_layer(vertices: &[Vector2<f64>], side: Side, offset: f64, l0: f64) -> Vec<Vector2<f64>> {
+/// multiples of l0 gets layers aligned with the fluid lattice and filled corners. An open end on
+/// a periodic face (`seam`) is a seam instead: its segment is sampled from there, starting half
+/// a spacing in, so that a wall across the period continues the fluid lattice min + (k + ½)·l0
+/// through the seam with no point at max (seamless when the period is a multiple of l0 and the
+/// end segment meets the face at a right angle).
+fn polyline_layer(vertices: &[Vector2<f64>], side: Side, offset: f64, l0: f64, seam: [bool; 2]) -> Vec<Vector2<f64>> {
     let segments = vertices.len() - 1;
     let normals: Vec<Vector2<f64>> = (0..segments).map(|s| wall_normal(&vertices[s], &vertices[s + 1], side)).collect();
     let shifted: Vec<Vector2<f64>> = (0..vertices.len())
@@ -172,13 +189,26 @@ fn polyline_layer(vertices: &[Vector2<f64>], side: Side, offset: f64, l0: f64) -
             vertices[v] + offset * n
         })
         .collect();
+    let slack = LATTICE_SLACK * l0;
+    let from_seam = |from: Vector2<f64>, t: Vector2<f64>, end: f64| {
+        (0..).map(move |m| (m as f64 + 0.5) * l0).take_while(move |&arc| arc < end).map(move |arc| from + t * arc)
+    };
     let mut points = Vec::new();
     for s in 0..segments {
         let (a, b) = (shifted[s], shifted[s + 1]);
         let length = (b - a).norm();
         let t = (b - a) / length;
         let steps = (length / l0 + LATTICE_SLACK).floor() as usize;
-        if segments == 1 {
+        let (first, last) = (s == 0, s == segments - 1);
+        if first && seam[0] {
+            // Up to the open end b (inclusive), or short of the corner b, which comes next.
+            points.extend(from_seam(a, t, if last { length + slack } else { length - slack }));
+        } else if last && seam[1] {
+            if !first {
+                points.push(a);
+            }
+            points.extend(from_seam(b, -t, if first { length + slack } else { length - slack }));
+        } else if segments == 1 {
             points.extend((0..=steps).map(|m| a + t * (m as f64 * l0)));
         } else if s == 0 {
             // From the first corner back towards the open end; the corner itself comes next.
@@ -266,7 +296,7 @@ mod tests {
 
     #[test]
     fn circle_fill_is_symmetric_about_its_centre() {
-        let region = Region::Circle { center: vec![0.0, 0.0], radius: 1.0, velocity: None, velocity_gradient: None };
+        let region = Region::Circle { center: vec![0.0, 0.0], radius: 1.0, lattice_offset: None, velocity: None, velocity_gradient: None };
         let points = fill_region::<2>(&region, 0.1);
         let sum: Vector<2> = points.iter().map(|(x, _)| *x).sum();
         assert!(sum.norm() < 1e-12);
@@ -284,8 +314,9 @@ mod tests {
             tank: None,
             wall_layers: 1,
             dummy_layers: 2,
+            velocity: None,
         };
-        let particles = wall_particles::<2>(&wall, l0);
+        let particles = wall_particles::<2>(&wall, l0, [false; 2]);
         // Each layer j is an open rectangle at offset (j + ½) l0: every point is on the lattice
         // (k + ½) l0, and the corner points (−(j + ½) l0, −(j + ½) l0) are present.
         for (x, _) in &particles {
@@ -301,5 +332,75 @@ mod tests {
         let walls = particles.iter().filter(|(_, k)| *k == Kind::Wall).count();
         // Layer 0: 10 points up each side (y = −0.05 … 0.95 minus the corner) and 12 along the bottom.
         assert_eq!(walls, 10 + 12 + 10, "wall particles");
+    }
+
+    /// A channel periodic in x, 0.8 m long at l0 = 0.1 m, floor at y = 0 with a bump on a
+    /// second wall, lid at y = 0.5 sliding at 0.2 m/s.
+    const PERIODIC_CHANNEL: &str = r#"
+schema_version = 1
+[domain]
+dimension = 2
+min = [0.0, -0.5]
+max = [0.8, 1.0]
+periodic = ["x"]
+[particles]
+spacing = 0.1
+[[fluid.region]]
+shape = "box"
+min = [0.0, 0.0]
+max = [0.8, 0.5]
+[[wall]]
+polyline = [[0.0, 0.0], [0.8, 0.0]]
+[[wall]]
+polyline = [[0.8, 0.5], [0.0, 0.5]]
+velocity = [0.2, 0.0]
+[time]
+end = 0.1
+"#;
+
+    #[test]
+    fn periodic_walls_and_fluid_continue_the_lattice_through_the_seam() {
+        let case = Case::from_toml_str(PERIODIC_CHANNEL).unwrap();
+        let l0 = case.particles.spacing;
+        let p = build::<2>(&case);
+        let space = Space::new(Vector::<2>::new(0.0, -0.5), Vector::<2>::new(0.8, 1.0), [true, false]);
+        // Every particle on the lattice (k + ½)·l0 in x with k < 8, 8 per row, every row present.
+        let mut rows = std::collections::BTreeMap::<i64, usize>::new();
+        for x in &p.position {
+            let k = x[0] / l0 - 0.5;
+            assert!((k - k.round()).abs() < 1e-9 && k.round() >= 0.0 && k.round() < 8.0, "x = {} is off the periodic lattice", x[0]);
+            *rows.entry((x[1] / l0 - 0.5).round() as i64).or_default() += 1;
+        }
+        let expected_rows: Vec<i64> = (-4..9).collect();
+        assert_eq!(rows.keys().copied().collect::<Vec<_>>(), expected_rows, "rows y = (k + ½) l0");
+        assert!(rows.values().all(|&n| n == 8), "8 particles in every row: {rows:?}");
+        // No pair closer than l0 through the seam either.
+        for i in 0..p.len() {
+            for j in 0..i {
+                let d = space.displacement(&p.position[i], &p.position[j]).norm();
+                assert!(d > l0 * (1.0 - 1e-9), "particles {i} and {j} are {d} apart");
+            }
+        }
+        // The lid and its dummies move; the floor and the fluid are at rest.
+        for i in 0..p.len() {
+            let expected = if p.kind[i] != Kind::Fluid && p.position[i][1] > 0.5 { 0.2 } else { 0.0 };
+            assert_eq!(p.velocity[i], Vector::<2>::new(expected, 0.0), "velocity of particle {i} at {:?}", p.position[i].as_slice());
+        }
+        assert_eq!(p.fluid_count(), 8 * 5);
+    }
+
+    #[test]
+    fn periodic_seam_of_a_polyline_with_corners() {
+        let l0 = 0.1;
+        // A floor with a trapezoidal bump, both open ends on the periodic faces x = 0 and 1.
+        let vertices: Vec<Vector2<f64>> =
+            [[0.0, 0.0], [0.3, 0.0], [0.5, 0.2], [0.7, 0.0], [1.0, 0.0]].iter().map(|p| Vector2::new(p[0], p[1])).collect();
+        let layer = polyline_layer(&vertices, Side::Left, 0.5 * l0, l0, [true, true]);
+        let flat: Vec<f64> = layer.iter().filter(|x| (x.y + 0.05).abs() < 1e-9).map(|x| x.x).collect();
+        // From each seam inwards: 0.05, 0.15, 0.25 and 0.75, 0.85, 0.95; nothing at 0 or 1.
+        for expected in [0.05, 0.15, 0.25, 0.75, 0.85, 0.95] {
+            assert!(flat.iter().any(|x| (x - expected).abs() < 1e-9), "no point at x = {expected}: {flat:?}");
+        }
+        assert!(layer.iter().all(|x| x.x > 1e-9 && x.x < 1.0 - 1e-9), "a point on the seam: {layer:?}");
     }
 }

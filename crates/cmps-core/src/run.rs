@@ -127,6 +127,12 @@ impl AnySimulation {
     pub fn write_frame(&self, file: &mut ParticleFile) -> Result<()> {
         each_dimension!(self, s => file.write_frame(s.time(), &s.particles).map_err(Error::from))
     }
+
+    /// Whether the clock has reached `until` (capped at `time.end`), with the round-off slack of
+    /// [`Simulation::run_until`]: the stopping test of a driver that steps by hand (Python).
+    pub fn reached(&self, until: f64) -> bool {
+        self.time() >= until.min(self.case().time.end) * (1.0 - 1e-12)
+    }
 }
 
 /// A simulation writing its outputs into a directory.

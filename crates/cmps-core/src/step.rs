@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::geometry;
 use crate::neighbour::{CellGrid, NeighbourList};
 use crate::operators::{
-    self, Cmps, Laplacian, Mps, NoViscosity, PpeSource, PressureGradient, StandardSource, Stencil, Viscosity,
+    self, Cmps, Laplacian, Mps, NoViscosity, PpeSource, PressureGradient, StandardSource, Stencil, StrainBased, Viscosity,
 };
 use crate::particles::{Kind, Particles, Vector};
 use crate::ppe::{PressureSolver, SolveParams, SolveReport};
@@ -98,10 +98,11 @@ impl<const D: usize> Simulation<D> {
         }
         let pressure_gradient: Box<dyn PressureGradient<D>> = match m.pressure_gradient {
             PressureGradientKind::Mps => Box::new(Mps),
-            PressureGradientKind::Cmps => Box::new(Cmps),
+            PressureGradientKind::Cmps => Box::new(Cmps { reference: m.cmps_reference }),
         };
         let viscosity: Box<dyn Viscosity<D>> = match m.viscosity {
             ViscosityKind::Laplacian => Box::new(Laplacian),
+            ViscosityKind::StrainBased => Box::new(StrainBased::new::<D>(l0, &references.laplacian, m.strain_based_normalisation)),
             ViscosityKind::None => Box::new(NoViscosity),
         };
         let mut simulation = Self {
@@ -254,6 +255,7 @@ impl<const D: usize> Simulation<D> {
         if m.clamp_negative_pressure {
             p.pressure.iter_mut().for_each(|x| *x = x.max(0.0));
         }
+        operators::extrapolate_dummy_pressure(&stencil, self.density, &self.gravity, &mut p.pressure);
         // 9. Pressure gradient at r* with p̂ (eq 7): MPS eq 6 or CMPS eq 25.
         s.p_hat.resize(n, 0.0);
         s.grad_p.resize(n, Vector::<D>::zeros());

@@ -226,8 +226,14 @@ impl Validator {
                     }
                     (velocity, velocity_gradient)
                 }
-                Region::Circle { center, radius, velocity, velocity_gradient } => {
+                Region::Circle { center, radius, lattice_offset, velocity, velocity_gradient } => {
                     self.positive(&format!("{key}.radius"), *radius);
+                    if let Some(offset) = lattice_offset
+                        && self.vector(&format!("{key}.lattice_offset"), offset)
+                        && offset.iter().any(|o| !(0.0..1.0).contains(o))
+                    {
+                        self.problem(format!("{key}.lattice_offset"), "components are fractions of the spacing, in [0, 1)");
+                    }
                     if *radius < l0 {
                         self.problem(format!("{key}.radius"), format!("radius {radius} m is smaller than the spacing {l0} m"));
                     }
@@ -283,6 +289,9 @@ impl Validator {
             }
             if wall.wall_layers == 0 {
                 self.problem(format!("{key}.wall_layers"), "must be at least 1");
+            }
+            if let Some(v) = &wall.velocity {
+                self.vector(&format!("{key}.velocity"), v);
             }
         }
         let m = &case.method;

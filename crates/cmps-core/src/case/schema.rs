@@ -125,10 +125,15 @@ pub enum Region {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         velocity_gradient: Option<Vec<Vec<f64>>>,
     },
-    /// Lattice points center + k·l0 with |x − center| < radius (a sphere in 3D) [m].
+    /// Lattice points center + (k + offset)·l0 with |x − center| < radius (a sphere in 3D) [m].
     Circle {
         center: Vec<f64>,
         radius: f64,
+        /// Shift of the lattice against the centre, × l0 (each component in [0, 1)). Default
+        /// zero: the lattice is mirror-symmetric about the centre, and so is every symmetric flow
+        /// started on it — an offset breaks that symmetry (the elliptical-drop test uses it).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lattice_offset: Option<Vec<f64>>,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         velocity: Option<Vec<f64>>,
         #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -155,6 +160,10 @@ pub struct Wall {
     /// Layers of dummy particles behind them. Default 3 (covers r_e = 3.1 l0 seen from the wall layer).
     #[serde(default = "default_dummy_layers")]
     pub dummy_layers: usize,
+    /// Velocity [m/s] of the wall and its dummy particles, constant in time (a plate sliding along
+    /// a periodic axis). Default: zero (at rest).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<Vec<f64>>,
 }
 
 fn default_wall_layers() -> usize {
@@ -188,9 +197,18 @@ pub struct Method {
     /// "mps" (eq 6) or "cmps" (eq 25). Default "mps".
     #[serde(default)]
     pub pressure_gradient: PressureGradientKind,
-    /// "laplacian" (eq 4) or "none". Default "laplacian".
+    /// The reference pressure subtracted in the CMPS pair term (eq 25): "zero" (consistent;
+    /// see `operators::cmps`) or "neighbour-minimum" ((p̂ᵢ + p̂ⱼ) as printed). Default "zero".
+    #[serde(default)]
+    pub cmps_reference: CmpsReference,
+    /// "laplacian" (eq 4), "strain-based" (eqs 27–30) or "none". Default "laplacian".
     #[serde(default)]
     pub viscosity: ViscosityKind,
+    /// The constant of the strain-based viscosity (eq 27): "consistent" (exact for simple shear
+    /// on the lattice, see `operators::sbv`) or "paper" (1/n0 as printed, which under-estimates
+    /// ν by about a quarter). Default "consistent".
+    #[serde(default)]
+    pub strain_based_normalisation: StrainBasedNormalisation,
     /// Radius of the number density, × l0. Default 2.1.
     #[serde(default = "default_radius_small")]
     pub radius_number_density: f64,
@@ -226,7 +244,9 @@ impl Default for Method {
     fn default() -> Self {
         Self {
             pressure_gradient: PressureGradientKind::default(),
+            cmps_reference: CmpsReference::default(),
             viscosity: ViscosityKind::default(),
+            strain_based_normalisation: StrainBasedNormalisation::default(),
             radius_number_density: default_radius_small(),
             radius_gradient: default_radius_small(),
             radius_laplacian: default_radius_laplacian(),
@@ -265,6 +285,17 @@ fn default_collision_restitution() -> f64 {
     0.2
 }
 
+/// The reference pressure of the CMPS pair term.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CmpsReference {
+    /// Eq 25 with the pressures themselves: (pᵢ + pⱼ).
+    #[default]
+    Zero,
+    /// Eq 25 as printed: (pᵢ + pⱼ) − (p̂ᵢ + p̂ⱼ).
+    NeighbourMinimum,
+}
+
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PressureGradientKind {
@@ -281,7 +312,20 @@ pub enum ViscosityKind {
     /// Paper eq 4.
     #[default]
     Laplacian,
+    /// Paper eqs 27–30 (CMPS-SBV).
+    #[serde(rename = "strain-based")]
+    StrainBased,
     None,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StrainBasedNormalisation {
+    /// n0 of eq 27 replaced by the lattice constant that makes simple shear exact.
+    #[default]
+    Consistent,
+    /// Eq 27 as printed: Vⱼ = 1/n0.
+    Paper,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
