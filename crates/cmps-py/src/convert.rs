@@ -16,8 +16,8 @@ pub(crate) fn to_toml(value: &Bound<'_, PyAny>) -> Result<toml::Value, String> {
     if value.is_instance_of::<PyFloat>() {
         return value.extract::<f64>().map(toml::Value::Float).map_err(|e| e.to_string());
     }
-    if let Ok(s) = value.cast::<PyString>() {
-        return s.to_str().map(|s| toml::Value::String(s.to_string())).map_err(|e| e.to_string());
+    if value.is_instance_of::<PyString>() {
+        return value.extract::<String>().map(toml::Value::String).map_err(|e| e.to_string());
     }
     if let Ok(d) = value.cast::<PyDict>() {
         let mut table = toml::Table::new();
