@@ -130,14 +130,17 @@ fn report(name: &str, run: &ProfileRun) {
 #[test]
 fn explore() {
     let samples = [0.05, 0.1, 0.2, 0.5];
+    let only = std::env::var("ONLY").unwrap_or_default();
     for path in [POISEUILLE, COUETTE] {
+        if !path.contains(only.as_str()) { continue; }
         for viscosity in ["laplacian", "strain-based"] {
-            for spacing in [0.01, 0.005, 0.0025] {
+            for spacing in std::env::var("SPACINGS").unwrap_or("0.01,0.005".into()).split(',').map(|v| v.parse::<f64>().unwrap()) {
                 let case = load(path, &[]);
                 let (nu, l) = (case.fluid.kinematic_viscosity, channel_height(&case));
                 let force = case.fluid.gravity[0];
                 let u0 = case.wall.iter().filter_map(|w| w.velocity.as_ref()).map(|v| v[0]).next().unwrap_or(0.0);
-                let exact = move |y: f64, t: f64| if path == POISEUILLE { poiseuille(y, t, force, nu, l) } else { couette(y, t, u0, nu, l) };
+                let shift = std::env::var("SHIFT").map(|v| v.parse::<f64>().unwrap()).unwrap_or(0.0) * spacing;
+                let exact = move |y: f64, t: f64| if path == POISEUILLE { poiseuille(y + shift, t, force, nu, l + 2.0 * shift) } else { couette(y + shift, t, u0, nu, l + 2.0 * shift) };
                 let run = profile_run(path, &[("method.viscosity", format!("\"{viscosity}\"")), ("particles.spacing", spacing.to_string())], &exact, &samples);
                 report(&format!("{path} {viscosity} l0 = {spacing}"), &run);
             }

@@ -195,3 +195,71 @@ impl PressureSolver {
         closed.len()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbour::{CellGrid, NeighbourList};
+    use crate::particles::Vector;
+    use crate::space::Space;
+    use faer::sparse::SparseColMatRef;
+
+    /// A block of fluid on a lattice, its top rows on the free surface, slightly perturbed.
+    fn block() -> (Vec<Vector<2>>, Vec<Kind>, Vec<bool>, Space<2>, LatticeReference) {
+        let l0 = 0.1;
+        let n = 20;
+        let position: Vec<Vector<2>> = (0..n * n)
+            .map(|k| Vector::<2>::new((k % n) as f64 * l0 + 0.01 * ((k * 7) % 5) as f64 * l0, (k / n) as f64 * l0))
+            .collect();
+        let free_surface = (0..n * n).map(|k| k / n >= n - 2 || k % n == 0 || k % n == n - 1).collect();
+        let space = Space::new(Vector::<2>::repeat(-0.2), Vector::<2>::repeat(2.2), [false; 2]);
+        (position, vec![Kind::Fluid; n * n], free_surface, space, LatticeReference::on_lattice::<2>(l0, 3.1 * l0))
+    }
+
+    #[test]
+    fn matrix_is_symmetric_with_positive_diagonal_and_cg_meets_its_tolerance() {
+        let (position, kind, free_surface, space, reference) = block();
+        let grid = CellGrid::build(&position, &space, reference.r_e);
+        let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let source: Vec<f64> = position.iter().map(|x| 1000.0 * (1.0 + x[0] - x[1])).collect();
+        let params = SolveParams { tolerance: 1e-10, absolute_tolerance: 0.0, max_iterations: 2000, preconditioner: Preconditioner::Jacobi };
+        let mut solver = PressureSolver::default();
+        let mut pressure = vec![0.0; position.len()];
+        let report = solver.solve(&stencil, &free_surface, &source, &reference, 0.0, &params, &mut pressure);
+        assert!(report.converged, "{report:?}");
+        assert_eq!(report.closed_clusters, 0);
+        // Rebuild the matrix from the solver's triplets and check it.
+        let m = report.unknowns;
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &solver.triplets).unwrap();
+        let a: SparseColMatRef<'_, usize, f64> = a.as_ref();
+        let dense = a.to_dense();
+        for r in 0..m {
+            assert!(dense[(r, r)] > 0.0, "diagonal {r}");
+            for c in 0..m {
+                assert_eq!(dense[(r, c)], dense[(c, r)], "symmetry at ({r}, {c})");
+            }
+        }
+        // ‖Ap − b‖ ≤ tol ‖b‖, the solver's own criterion, checked independently.
+        let x = Mat::<f64>::from_fn(m, 1, |r, _| pressure[solver.particle_of[r]]);
+        let b = Mat::<f64>::from_fn(m, 1, |r, _| source[solver.particle_of[r]]);
+        let residual = (&dense * &x - &b).norm_l2() / b.norm_l2();
+        assert!(residual <= params.tolerance * (1.0 + 1e-6), "residual {residual:e}");
+        assert!(pressure.iter().zip(&free_surface).all(|(p, s)| !*s || *p == 0.0), "Dirichlet p = 0");
+    }
+
+    #[test]
+    fn a_closed_cluster_without_compressibility_is_regularised() {
+        let (position, kind, _, space, reference) = block();
+        let free_surface = vec![false; position.len()];
+        let grid = CellGrid::build(&position, &space, reference.r_e);
+        let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let source = vec![1.0; position.len()];
+        let params = SolveParams { tolerance: 1e-10, absolute_tolerance: 0.0, max_iterations: 5000, preconditioner: Preconditioner::Jacobi };
+        let mut pressure = vec![0.0; position.len()];
+        let report = PressureSolver::default().solve(&stencil, &free_surface, &source, &reference, 0.0, &params, &mut pressure);
+        assert_eq!(report.closed_clusters, 1);
+        assert!(report.converged && pressure.iter().all(|p| p.is_finite()), "{report:?}");
+    }
+}
