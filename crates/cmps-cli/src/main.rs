@@ -7,9 +7,13 @@ use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
 use cmps_core::case::Case;
-use cmps_core::run::Run;
+use cmps_core::diagnostics::Diagnostics;
+use cmps_core::run::{AnySimulation, Run};
 use cmps_core::Error;
 use indicatif::{ProgressBar, ProgressStyle};
+
+mod interrupt;
+mod render;
 
 /// Incompressible free-surface flow by MPS and CMPS (Khayyer & Gotoh 2008).
 #[derive(Parser)]
@@ -37,6 +41,10 @@ enum Command {
         /// No progress bar or log lines.
         #[arg(long, short)]
         quiet: bool,
+        /// Continue the run in the output directory from its checkpoint (DIR/checkpoint.bin,
+        /// written every output.checkpoint_interval and on SIGINT/SIGTERM), appending to its files.
+        #[arg(long)]
+        resume: bool,
     },
     /// Validate a case without running it; lists every problem found.
     Check {
@@ -44,20 +52,45 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Draw one frame of a run (or a montage of several runs and times) as a PNG.
+    Render(render::RenderArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run { case, out, end, overrides, quiet } => run(&case, out, end, &overrides, quiet),
+        Command::Run { case, out, end, overrides, quiet, resume } => run(&case, out, end, &overrides, quiet, resume),
         Command::Check { case, overrides } => check(&case, &overrides),
+        Command::Render(args) => render::render(&args).map_err(Failure::from),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+        Err(Failure::Error(e)) => {
             eprintln!("error: {e}");
-            ExitCode::from(if e.is_input_error() { 2 } else { 1 })
+            ExitCode::from(if e.is_input_error() { INPUT_ERROR } else { RUN_FAILED })
         }
+        Err(Failure::Exit { code, message }) => {
+            eprintln!("{message}");
+            ExitCode::from(code)
+        }
+    }
+}
+
+/// Exit code of a run that failed (no convergence, non-finite values, time step too small).
+const RUN_FAILED: u8 = 1;
+/// Exit code of bad input: the case, the command line, a checkpoint that cannot be resumed.
+const INPUT_ERROR: u8 = 2;
+
+/// How a command failed: an error of the core (printed as `error: …`, exit 1 or 2), or a
+/// message already worded (with file and line) and its exit code.
+enum Failure {
+    Error(Error),
+    Exit { code: u8, message: String },
+}
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        Failure::Error(e)
     }
 }
 
@@ -72,8 +105,9 @@ fn parse_overrides(overrides: &[String]) -> Result<Vec<(String, String)>, Error>
         .collect()
 }
 
+/// The case file's text. A file that cannot be read (missing, not UTF-8) is bad input.
 fn read(path: &Path) -> Result<String, Error> {
-    std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.display().to_string(), source })
+    std::fs::read_to_string(path).map_err(|e| Error::Parse { message: format!("{}: cannot read the case file: {e}", path.display()) })
 }
 
 /// Names the file in parse errors.
@@ -84,21 +118,60 @@ fn in_file(path: &Path) -> impl Fn(Error) -> Error + '_ {
     }
 }
 
-fn load(path: &Path, overrides: &[(String, String)]) -> Result<Case, Error> {
-    Case::from_toml_str_with_overrides(&read(path)?, overrides).map_err(in_file(path))
+/// The case file and the overrides a case came from, to say where a key is written.
+struct Source<'a> {
+    path: &'a Path,
+    text: &'a str,
+    overrides: &'a [(String, String)],
 }
 
-fn check(path: &Path, overrides: &[String]) -> Result<(), Error> {
+impl Source<'_> {
+    /// `FILE:LINE: `key`: message`, with the line from the TOML parser's spans
+    /// ([`cmps_core::case::key_line`]), or `FILE (--set KEY)` for a key given on the command line.
+    fn locate(&self, key: &str, message: &str) -> String {
+        let dotted = key.replace('[', ".").replace(']', "");
+        let set = self.overrides.iter().find(|(k, _)| {
+            dotted == *k || dotted.starts_with(&format!("{k}.")) || k.starts_with(&format!("{dotted}."))
+        });
+        let place = match (set, cmps_core::case::key_line(self.text, key)) {
+            (Some((k, _)), _) => format!("{} (--set {k})", self.path.display()),
+            (None, Some(line)) => format!("{}:{line}", self.path.display()),
+            (None, None) => self.path.display().to_string(),
+        };
+        format!("{place}: `{key}`: {message}")
+    }
+
+    /// A case error with its place in the file; other errors as they are.
+    fn error(&self, e: Error) -> Failure {
+        match e {
+            Error::Case { key, message } => Failure::Exit { code: INPUT_ERROR, message: format!("error: {}", self.locate(&key, &message)) },
+            other => Failure::Error(other),
+        }
+    }
+
+    /// Parses and validates the case; every problem is printed with its file line.
+    fn case(&self) -> Result<Case, Failure> {
+        let case = Case::parse_unchecked(self.text, self.overrides).map_err(in_file(self.path))?;
+        let problems = case.problems();
+        match problems.as_slice() {
+            [] => Ok(case),
+            [one] => Err(self.error(Error::Case { key: one.key.clone(), message: one.message.clone() })),
+            many => {
+                for p in many {
+                    eprintln!("{}", self.locate(&p.key, &p.message));
+                }
+                Err(Failure::Exit { code: INPUT_ERROR, message: format!("error: {} problems in {}", many.len(), self.path.display()) })
+            }
+        }
+    }
+}
+
+fn check(path: &Path, overrides: &[String]) -> Result<(), Failure> {
     let overrides = parse_overrides(overrides)?;
-    let case = Case::parse_unchecked(&read(path)?, &overrides).map_err(in_file(path))?;
-    let problems = case.problems();
-    for p in &problems {
-        eprintln!("{}: {p}", path.display());
-    }
-    if let Some(p) = problems.into_iter().next() {
-        return Err(Error::Case { key: p.key, message: p.message });
-    }
-    let particles = cmps_core::run::AnySimulation::new(&case)?.particle_count();
+    let text = read(path)?;
+    let source = Source { path, text: &text, overrides: &overrides };
+    let case = source.case()?;
+    let particles = cmps_core::run::AnySimulation::new(&case).map_err(|e| source.error(e))?.particle_count();
     println!(
         "{}: ok ({}D, {particles} particles, l0 = {} m, end = {} s)",
         path.display(),
@@ -109,36 +182,93 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), Error> {
     Ok(())
 }
 
-fn run(path: &Path, out: Option<PathBuf>, end: Option<f64>, overrides: &[String], quiet: bool) -> Result<(), Error> {
+/// Test hook (see README, "Checkpoints and interrupts"): `CMPS_TEST_INJECT_NAN=STEP:PARTICLE`
+/// sets the velocity of that particle to NaN just before step STEP, to exercise the detection
+/// of non-finite values end to end. Read by the CLI only.
+const INJECT_NAN: &str = "CMPS_TEST_INJECT_NAN";
+
+fn nan_injection() -> Result<Option<(u64, usize)>, Failure> {
+    let Ok(value) = std::env::var(INJECT_NAN) else { return Ok(None) };
+    let parsed = value.split_once(':').and_then(|(s, p)| Some((s.trim().parse().ok()?, p.trim().parse().ok()?)));
+    parsed
+        .map(Some)
+        .ok_or_else(|| Failure::Exit { code: INPUT_ERROR, message: format!("error: {INJECT_NAN}={value}: expected STEP:PARTICLE") })
+}
+
+fn inject_nan(simulation: &mut AnySimulation, particle: usize) -> Result<(), Failure> {
+    let count = simulation.particle_count();
+    let velocity = match simulation {
+        AnySimulation::D2(s) => s.particles.velocity.get_mut(particle).map(|u| &mut u[0]),
+        AnySimulation::D3(s) => s.particles.velocity.get_mut(particle).map(|u| &mut u[0]),
+    };
+    match velocity {
+        Some(u) => {
+            *u = f64::NAN;
+            Ok(())
+        }
+        None => Err(Failure::Exit { code: INPUT_ERROR, message: format!("error: {INJECT_NAN}: there is no particle {particle} ({count} particles)") }),
+    }
+}
+
+fn run(path: &Path, out: Option<PathBuf>, end: Option<f64>, overrides: &[String], quiet: bool, resume: bool) -> Result<(), Failure> {
     let mut overrides = parse_overrides(overrides)?;
     if let Some(end) = end {
         overrides.push(("time.end".into(), format!("{end:e}")));
     }
-    let case = load(path, &overrides)?;
+    let text = read(path)?;
+    let source = Source { path, text: &text, overrides: &overrides };
+    let case = source.case()?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&case.meta.name));
-    let mut run = Run::create(&case, &dir)?;
+    let inject = nan_injection()?;
+    let stop = interrupt::Stop::install().map_err(|source| Error::Io { path: "signal handlers".into(), source })?;
+    let mut run = if resume { Run::resume(&case, &dir) } else { Run::create(&case, &dir) }.map_err(|e| source.error(e))?;
     let end = case.time.end;
     let started = Instant::now();
+    let first_step = run.simulation.step_count();
     let progress = Progress::new(quiet, end);
     progress.log(&format!(
-        "{}: {} particles ({} fluid), l0 = {} m, to t = {end} s, output in {}",
+        "{}: {} particles ({} fluid), l0 = {} m, {} t = {end} s, output in {}",
         case.meta.name,
         run.simulation.particle_count(),
         run.simulation.diagnostics().fluid_particles,
         case.particles.spacing,
+        if resume { format!("resumed at step {first_step} (t = {:.6e} s) to", run.simulation.time()) } else { "to".into() },
         dir.display()
     ));
+    let mut unconverged = Unconverged::default();
     while !run.finished() {
+        if let Some((name, code)) = stop.received() {
+            progress.finish();
+            let checkpoint = run.write_checkpoint()?;
+            let d = run.simulation.diagnostics();
+            return Err(Failure::Exit {
+                code,
+                message: format!(
+                    "interrupted by {name} after step {} (t = {:.6e} s): the state is saved in {}; continue with: {}",
+                    d.step,
+                    d.time,
+                    checkpoint.display(),
+                    resume_command(&dir)
+                ),
+            });
+        }
+        if let Some((step, particle)) = inject
+            && run.simulation.step_count() + 1 == step
+        {
+            inject_nan(&mut run.simulation, particle)?;
+        }
         let row = match run.step() {
             Ok(row) => row,
             Err(e) => {
                 progress.finish();
-                return Err(e);
+                return Err(e.into());
             }
         };
-        progress.update(&row, started.elapsed());
+        unconverged.observe(&row, &case, &progress);
+        progress.update(&row, first_step, started.elapsed());
     }
     progress.finish();
+    unconverged.summary(&progress);
     let d = run.simulation.diagnostics();
     progress.log(&format!(
         "done: t = {:.4} s in {} steps, {:.1} s wall, {} frames, {} particles removed",
@@ -149,6 +279,54 @@ fn run(path: &Path, out: Option<PathBuf>, end: Option<f64>, overrides: &[String]
         d.removed_particles
     ));
     Ok(())
+}
+
+/// This command line with `--resume` (and the output directory made explicit).
+fn resume_command(dir: &Path) -> String {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    if !args.iter().any(|a| a == "--out" || a.starts_with("--out=")) {
+        args.extend(["--out".into(), dir.display().to_string()]);
+    }
+    if !args.iter().any(|a| a == "--resume") {
+        args.push("--resume".into());
+    }
+    let quoted: Vec<String> = args.iter().map(|a| if a.contains(' ') { format!("'{a}'") } else { a.clone() }).collect();
+    format!("cmps {}", quoted.join(" "))
+}
+
+/// Steps whose pressure solve stopped at `solver.max_iterations` above its tolerance, which
+/// `solver.on_failure = "warn"` lets through: the first is reported at once, the count at the end.
+#[derive(Default)]
+struct Unconverged {
+    steps: u64,
+    worst: f64,
+}
+
+impl Unconverged {
+    fn observe(&mut self, row: &Diagnostics, case: &Case, progress: &Progress) {
+        let solver = &case.solver;
+        if row.cg_iterations < solver.max_iterations || row.cg_residual <= solver.tolerance {
+            return;
+        }
+        if self.steps == 0 {
+            progress.warn(&format!(
+                "warning: step {} (t = {:.6e} s): pressure solve did not converge in {} iterations (relative residual {:.3e}); \
+                 continuing with the best iterate (solver.on_failure = \"warn\")",
+                row.step, row.time, row.cg_iterations, row.cg_residual
+            ));
+        }
+        self.steps += 1;
+        self.worst = self.worst.max(row.cg_residual);
+    }
+
+    fn summary(&self, progress: &Progress) {
+        if self.steps > 0 {
+            progress.warn(&format!(
+                "warning: the pressure solve did not converge in {} steps (largest relative residual {:.3e}); see cg_residual in diagnostics.csv",
+                self.steps, self.worst
+            ));
+        }
+    }
 }
 
 /// A progress bar on a terminal; plain log lines (every few seconds) otherwise.
@@ -185,8 +363,17 @@ impl Progress {
         }
     }
 
-    fn update(&self, row: &cmps_core::diagnostics::Diagnostics, elapsed: Duration) {
-        let rate = row.step as f64 / elapsed.as_secs_f64().max(1e-9);
+    /// A warning: shown even with --quiet.
+    fn warn(&self, line: &str) {
+        match &self.bar {
+            Some(bar) => bar.println(line),
+            None => eprintln!("{line}"),
+        }
+    }
+
+    /// `first_step` is the step the run started (or resumed) from, for the rate.
+    fn update(&self, row: &Diagnostics, first_step: u64, elapsed: Duration) {
+        let rate = row.step.saturating_sub(first_step) as f64 / elapsed.as_secs_f64().max(1e-9);
         let message = format!("t = {:.4} s, step {}, {:.1} steps/s, CG {}", row.time, row.step, rate, row.cg_iterations);
         if let Some(bar) = &self.bar {
             bar.set_position(((row.time / self.end).min(1.0) * PROGRESS_TICKS as f64) as u64);

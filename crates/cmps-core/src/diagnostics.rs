@@ -138,6 +138,31 @@ pub fn surge_front<const D: usize>(particles: &Particles<D>, floor: f64, height:
         .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
 }
 
+/// Free-surface height at a wave gauge at `x`: the highest fluid particle less than one spacing
+/// from the gauge line (so at least one particle column is always in reach), plus half a spacing (particle centres sit l0/2 below the surface they
+/// represent). Particles with fewer than `min_neighbours` fluid particles within 1.5 l0 are
+/// splashes, not the surface, and are skipped. None if no particle is there.
+pub fn surface_height<const D: usize>(particles: &Particles<D>, x: f64, l0: f64) -> Option<f64> {
+    let column: Vec<usize> = (0..particles.len())
+        .filter(|&i| particles.kind[i] == Kind::Fluid && (particles.position[i][0] - x).abs() < l0)
+        .collect();
+    let near: Vec<usize> = (0..particles.len())
+        .filter(|&i| particles.kind[i] == Kind::Fluid && (particles.position[i][0] - x).abs() <= 2.0 * l0)
+        .collect();
+    column
+        .into_iter()
+        .filter(|&i| {
+            near.iter().filter(|&&j| j != i && (particles.position[j] - particles.position[i]).norm() < 1.5 * l0).count()
+                >= GAUGE_MIN_NEIGHBOURS
+        })
+        .map(|i| particles.position[i][D - 1] + 0.5 * l0)
+        .fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| m.max(y))))
+}
+
+/// A particle of the water surface has at least this many fluid neighbours within 1.5 l0 (on a
+/// flat surface: 2 beside it, 3 below); an isolated splash has fewer.
+const GAUGE_MIN_NEIGHBOURS: usize = 3;
+
 /// Sum of mᵢ|uᵢ| over fluid particles: the scale of the momentum-conservation checks.
 pub fn momentum_scale<const D: usize>(particles: &Particles<D>, mass: f64) -> (f64, f64) {
     let (mut linear, mut angular) = (CompensatedSum::default(), CompensatedSum::default());

@@ -27,6 +27,10 @@ pub enum Error {
     /// No fluid particle is left in the domain.
     #[error("step {step} (t = {time:.6e} s): every fluid particle has left the domain")]
     NoFluidLeft { step: u64, time: f64 },
+    /// A checkpoint cannot be resumed from (missing, damaged, another format version, another
+    /// case). The run was not started, so this counts as bad input.
+    #[error("{path}: cannot resume: {message}")]
+    Checkpoint { path: String, message: String },
     #[error(transparent)]
     Output(#[from] OutputError),
     #[error("{path}: {source}")]
@@ -36,7 +40,7 @@ pub enum Error {
 impl Error {
     /// Whether the input (rather than the run) is at fault: the CLI exits 2 for these, 1 otherwise.
     pub fn is_input_error(&self) -> bool {
-        matches!(self, Error::Parse { .. } | Error::Case { .. })
+        matches!(self, Error::Parse { .. } | Error::Case { .. } | Error::Checkpoint { .. })
     }
 
     pub(crate) fn case(key: impl Into<String>, message: impl Into<String>) -> Self {

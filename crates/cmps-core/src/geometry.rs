@@ -19,23 +19,34 @@ fn vector<const D: usize>(v: &[f64]) -> Vector<D> {
     Vector::<D>::from_fn(|k, _| v[k])
 }
 
+/// The initial particles of a case, and for each boundary particle (they come first) the index
+/// of the `[[wall]]` it belongs to.
+pub struct Built<const D: usize> {
+    pub particles: Particles<D>,
+    pub wall_of: Vec<usize>,
+}
+
+/// A candidate boundary particle: position, kind, velocity, wall index.
+type BoundaryPoint<const D: usize> = (Vector<D>, Kind, Vector<D>, usize);
+
 /// Builds all particles of a validated case: walls first (with their velocity), then fluid.
-pub fn build<const D: usize>(case: &Case) -> Particles<D> {
+pub fn build<const D: usize>(case: &Case) -> Built<D> {
     let l0 = case.particles.spacing;
-    let mut boundary: Vec<(Vector<D>, Kind, Vector<D>)> = Vec::new();
-    for wall in &case.wall {
+    let mut boundary: Vec<BoundaryPoint<D>> = Vec::new();
+    for (index, wall) in case.wall.iter().enumerate() {
         let u = wall.velocity.as_deref().map(vector::<D>).unwrap_or_else(Vector::<D>::zeros);
         let seam = wall.polyline.as_ref().map_or([false; 2], |p| [0, p.len() - 1].map(|v| on_periodic_face(case, &p[v])));
-        boundary.extend(wall_particles::<D>(wall, l0, seam).into_iter().map(|(x, kind)| (x, kind, u)));
+        boundary.extend(wall_particles::<D>(wall, l0, seam).into_iter().map(|(x, kind)| (x, kind, u, index)));
     }
     // Wall layers before dummy layers, so that a duplicate keeps the wall particle.
-    boundary.sort_by_key(|(_, kind, _)| *kind as u8);
+    boundary.sort_by_key(|(_, kind, ..)| *kind as u8);
     let boundary = deduplicate(boundary, l0);
 
     let mut particles = Particles::<D>::default();
-    for (x, kind, u) in &boundary {
+    for (x, kind, u, _) in &boundary {
         particles.push(*x, *u, *kind);
     }
+    let wall_of = boundary.iter().map(|b| b.3).collect();
     let points: Vec<Vector<D>> = boundary.iter().map(|(x, ..)| *x).collect();
     let cutoff = DUPLICATE_DISTANCE * l0;
     let grid = bounding_space(&points, l0).map(|space| CellGrid::build(&points, &space, cutoff));
@@ -54,7 +65,7 @@ pub fn build<const D: usize>(case: &Case) -> Particles<D> {
             particles.push(x, u, Kind::Fluid);
         }
     }
-    particles
+    Built { particles, wall_of }
 }
 
 /// Whether a point lies on a face of the domain box across which the box is periodic.
@@ -77,7 +88,7 @@ fn bounding_space<const D: usize>(points: &[Vector<D>], l0: f64) -> Option<Space
 }
 
 /// Drops boundary particles that coincide (within DUPLICATE_DISTANCE·l0) with an earlier one.
-fn deduplicate<const D: usize>(candidates: Vec<(Vector<D>, Kind, Vector<D>)>, l0: f64) -> Vec<(Vector<D>, Kind, Vector<D>)> {
+fn deduplicate<const D: usize>(candidates: Vec<BoundaryPoint<D>>, l0: f64) -> Vec<BoundaryPoint<D>> {
     let points: Vec<Vector<D>> = candidates.iter().map(|(x, ..)| *x).collect();
     let Some(space) = bounding_space(&points, l0) else { return candidates };
     let cutoff = DUPLICATE_DISTANCE * l0;
@@ -362,7 +373,7 @@ end = 0.1
     fn periodic_walls_and_fluid_continue_the_lattice_through_the_seam() {
         let case = Case::from_toml_str(PERIODIC_CHANNEL).unwrap();
         let l0 = case.particles.spacing;
-        let p = build::<2>(&case);
+        let p = build::<2>(&case).particles;
         let space = Space::new(Vector::<2>::new(0.0, -0.5), Vector::<2>::new(0.8, 1.0), [true, false]);
         // Every particle on the lattice (k + ½)·l0 in x with k < 8, 8 per row, every row present.
         let mut rows = std::collections::BTreeMap::<i64, usize>::new();

@@ -34,7 +34,9 @@
 //! [KG08] A. Khayyer, H. Gotoh, Annual J. Hydraulic Eng. JSCE 52 (2008), "Refined simulation of
 //! solitary plunging breaker by CMPS method" (equation numbers in this crate are that paper's).
 
+pub mod breaking;
 pub mod case;
+pub mod checkpoint;
 pub mod diagnostics;
 pub mod error;
 pub mod geometry;
@@ -46,6 +48,7 @@ pub mod ppe;
 pub mod run;
 pub mod space;
 pub mod step;
+pub mod wavemaker;
 pub mod weight;
 
 pub use error::{Error, Result};

@@ -2,16 +2,22 @@
 //!
 //! Cells have a side of at least the cut-off, so all neighbours of a particle lie in its own
 //! cell and the 3^D cells around it. Particles are sorted into cells by a stable counting sort
-//! (no per-cell `Vec`), and the lists are built in two parallel passes (count, then fill), so
-//! the result does not depend on the number of threads.
+//! (no per-cell `Vec`), with a copy of their positions in that order, so the cells around a
+//! particle are scanned as 3^(D−1) contiguous runs of memory (the three cells along x are
+//! adjacent in the sort). The lists are built in two parallel passes (count, then fill), each
+//! particle's list by one task in a fixed order, so the result does not depend on the number
+//! of threads. All storage is kept between rebuilds.
 
 use rayon::prelude::*;
 
 use crate::particles::Vector;
 use crate::space::Space;
 
+/// Particles per rayon task in the list passes: a few thousand candidate checks per task.
+const PARTICLES_PER_TASK: usize = 128;
+
 /// Particles binned into cells: `order[cell_start[c]..cell_start[c + 1]]` are the particles of
-/// cell `c`, in increasing index.
+/// cell `c`, in increasing index, and `sorted_position[k]` is the position of `order[k]`.
 #[derive(Clone, Debug)]
 pub struct CellGrid<const D: usize> {
     cells: [usize; D],
@@ -21,6 +27,9 @@ pub struct CellGrid<const D: usize> {
     cell_of: Vec<usize>,
     cell_start: Vec<usize>,
     order: Vec<usize>,
+    sorted_position: Vec<Vector<D>>,
+    /// Counting-sort cursor, kept to avoid an allocation per rebuild.
+    next: Vec<usize>,
 }
 
 impl<const D: usize> Default for CellGrid<D> {
@@ -33,7 +42,43 @@ impl<const D: usize> Default for CellGrid<D> {
             cell_of: Vec::new(),
             cell_start: Vec::new(),
             order: Vec::new(),
+            sorted_position: Vec::new(),
+            next: Vec::new(),
         }
+    }
+}
+
+/// Up to three distinct cell coordinates along one axis: the cell of a point and its two
+/// neighbours, dropped outside a bounded axis and wrapped (without repeats) along a periodic one.
+#[derive(Clone, Copy)]
+struct Around {
+    coords: [usize; 3],
+    len: usize,
+}
+
+impl Around {
+    fn new(centre: usize, n: usize, periodic: bool) -> Self {
+        let mut around = Self { coords: [0; 3], len: 0 };
+        for delta in [-1i64, 0, 1] {
+            let c = centre as i64 + delta;
+            let c = if periodic {
+                c.rem_euclid(n as i64) as usize
+            } else if (0..n as i64).contains(&c) {
+                c as usize
+            } else {
+                continue;
+            };
+            // With fewer than three cells along a periodic axis, offsets wrap onto one cell.
+            if !around.coords[..around.len].contains(&c) {
+                around.coords[around.len] = c;
+                around.len += 1;
+            }
+        }
+        around
+    }
+
+    fn as_slice(&self) -> &[usize] {
+        &self.coords[..self.len]
     }
 }
 
@@ -75,11 +120,14 @@ impl<const D: usize> CellGrid<D> {
         }
         self.order.clear();
         self.order.resize(positions.len(), 0);
-        let mut next = self.cell_start[..total].to_vec();
+        self.next.clear();
+        self.next.extend_from_slice(&self.cell_start[..total]);
         for (i, &c) in self.cell_of.iter().enumerate() {
-            self.order[next[c]] = i;
-            next[c] += 1;
+            self.order[self.next[c]] = i;
+            self.next[c] += 1;
         }
+        self.sorted_position.clear();
+        self.sorted_position.par_extend(self.order.par_iter().map(|&i| positions[i]));
     }
 
     fn cell_coords(&self, x: &Vector<D>) -> [usize; D] {
@@ -103,44 +151,48 @@ impl<const D: usize> CellGrid<D> {
         index
     }
 
+    /// Calls `visit(k, x_j)` for every particle j = `order[k]` in the cells around `x` (each
+    /// cell once), a superset of the particles within the cut-off of `x`. The cells are visited
+    /// in the order of their offsets (x fastest, −1, 0, +1), along x in runs of adjacent cells,
+    /// which are contiguous in the sort.
+    #[inline]
+    fn for_each_near_sorted(&self, x: &Vector<D>, mut visit: impl FnMut(usize, &Vector<D>)) {
+        let centre = self.cell_coords(x);
+        let around: [Around; D] = std::array::from_fn(|k| Around::new(centre[k], self.cells[k], self.periodic[k]));
+        // Runs along axis 0: one run of up to three adjacent cells unless the axis wraps.
+        let first = around[0].as_slice();
+        let contiguous = first.windows(2).all(|w| w[1] == w[0] + 1);
+        let rows: usize = around[1..].iter().map(|a| a.len).product();
+        for row in 0..rows {
+            let mut rest = row;
+            let mut coords = [0usize; D];
+            for k in 1..D {
+                let a = around[k].as_slice();
+                coords[k] = a[rest % a.len()];
+                rest /= a.len();
+            }
+            let mut run = |lo: usize, hi: usize| {
+                coords[0] = lo;
+                let c_lo = self.flatten(&coords);
+                let (from, to) = (self.cell_start[c_lo], self.cell_start[c_lo + hi - lo + 1]);
+                for k in from..to {
+                    visit(k, &self.sorted_position[k]);
+                }
+            };
+            if contiguous {
+                run(first[0], first[first.len() - 1]);
+            } else {
+                for &c in first {
+                    run(c, c);
+                }
+            }
+        }
+    }
+
     /// Calls `visit(j)` for every particle in the cells around `x` (each cell once): a superset
     /// of the particles within the cut-off of `x`.
     pub fn for_each_near(&self, x: &Vector<D>, mut visit: impl FnMut(usize)) {
-        let centre = self.cell_coords(x);
-        let mut seen = [usize::MAX; 27];
-        let mut n_seen = 0;
-        for offset in 0..3usize.pow(D as u32) {
-            let mut rest = offset;
-            let mut coords = [0usize; D];
-            let mut inside = true;
-            for k in 0..D {
-                let delta = (rest % 3) as i64 - 1;
-                rest /= 3;
-                let c = centre[k] as i64 + delta;
-                let n = self.cells[k] as i64;
-                coords[k] = if self.periodic[k] {
-                    c.rem_euclid(n) as usize
-                } else if (0..n).contains(&c) {
-                    c as usize
-                } else {
-                    inside = false;
-                    0
-                };
-            }
-            if !inside {
-                continue;
-            }
-            let cell = self.flatten(&coords);
-            // With fewer than three cells along a periodic axis, offsets wrap onto one cell.
-            if seen[..n_seen].contains(&cell) {
-                continue;
-            }
-            seen[n_seen] = cell;
-            n_seen += 1;
-            for &j in &self.order[self.cell_start[cell]..self.cell_start[cell + 1]] {
-                visit(j);
-            }
-        }
+        self.for_each_near_sorted(x, |k, _| visit(self.order[k]));
     }
 }
 
@@ -151,6 +203,22 @@ pub struct NeighbourList {
     offsets: Vec<usize>,
     indices: Vec<usize>,
     cutoff: f64,
+}
+
+/// Calls `fill(i, segment)` for every i in `first..first + count`, in parallel, where segment i
+/// is `data[offsets[i] − offsets[first]..offsets[i + 1] − offsets[first]]`. The range is halved
+/// recursively (no allocation), so each segment is written by one call whatever the threads.
+fn fill_segments<T: Send, F: Fn(usize, &mut [T]) + Sync>(first: usize, count: usize, offsets: &[usize], data: &mut [T], fill: &F) {
+    if count <= PARTICLES_PER_TASK {
+        let base = offsets[first];
+        for i in first..first + count {
+            fill(i, &mut data[offsets[i] - base..offsets[i + 1] - base]);
+        }
+        return;
+    }
+    let half = count / 2;
+    let (left, right) = data.split_at_mut(offsets[first + half] - offsets[first]);
+    rayon::join(|| fill_segments(first, half, offsets, left, fill), || fill_segments(first + half, count - half, offsets, right, fill));
 }
 
 impl NeighbourList {
@@ -177,13 +245,12 @@ impl NeighbourList {
         self.cutoff = cutoff;
         let cutoff2 = cutoff * cutoff;
         let n = positions.len();
-        let close = |i: usize, j: usize| {
-            j != i && space.displacement(&positions[i], &positions[j]).norm_squared() < cutoff2
-        };
+        debug_assert_eq!(grid.order.len(), n, "the grid is of these positions");
+        let close = |i: usize, j: usize, x_j: &Vector<D>| j != i && space.displacement(&positions[i], x_j).norm_squared() < cutoff2;
         self.offsets.clear();
-        self.offsets.par_extend((0..n).into_par_iter().map(|i| {
+        self.offsets.par_extend((0..n).into_par_iter().with_min_len(PARTICLES_PER_TASK).map(|i| {
             let mut count = 0;
-            grid.for_each_near(&positions[i], |j| count += close(i, j) as usize);
+            grid.for_each_near_sorted(&positions[i], |k, x_j| count += close(i, grid.order[k], x_j) as usize);
             count
         }));
         self.offsets.push(0);
@@ -195,17 +262,11 @@ impl NeighbourList {
         }
         self.indices.clear();
         self.indices.resize(total, 0);
-        let mut slots: Vec<&mut [usize]> = Vec::with_capacity(n);
-        let mut rest = self.indices.as_mut_slice();
-        for i in 0..n {
-            let (head, tail) = rest.split_at_mut(self.offsets[i + 1] - self.offsets[i]);
-            slots.push(head);
-            rest = tail;
-        }
-        slots.into_par_iter().enumerate().for_each(|(i, slot)| {
+        fill_segments(0, n, &self.offsets, &mut self.indices, &|i, slot: &mut [usize]| {
             let mut k = 0;
-            grid.for_each_near(&positions[i], |j| {
-                if close(i, j) {
+            grid.for_each_near_sorted(&positions[i], |s, x_j| {
+                let j = grid.order[s];
+                if close(i, j, x_j) {
                     slot[k] = j;
                     k += 1;
                 }

@@ -4,7 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::breaking::{BreakingRow, BreakingTracker};
 use crate::case::Case;
+use crate::checkpoint::{self, Checkpoint};
 use crate::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
 use crate::output::{DiagnosticsCsv, ParticleFile};
@@ -33,6 +35,11 @@ impl AnySimulation {
     /// Builds the simulation of a case in the case's dimension.
     pub fn new(case: &Case) -> Result<Self> {
         case.check()?;
+        match case.domain.dimension {
+            2 => every_region_fills::<2>(case)?,
+            3 => every_region_fills::<3>(case)?,
+            _ => {}
+        }
         match case.domain.dimension {
             2 => Ok(Self::D2(Simulation::new(case)?)),
             3 => Ok(Self::D3(Simulation::new(case)?)),
@@ -123,6 +130,29 @@ impl AnySimulation {
         })
     }
 
+    /// Free-surface heights at the case's gauges ([`crate::diagnostics::surface_height`]); NaN
+    /// where no water is.
+    pub fn gauge_heights(&self) -> Vec<f64> {
+        let case = self.case();
+        let l0 = case.particles.spacing;
+        each_dimension!(self, s => case
+            .output
+            .gauges
+            .iter()
+            .map(|&x| crate::diagnostics::surface_height(&s.particles, x, l0).unwrap_or(f64::NAN))
+            .collect())
+    }
+
+    /// Writes the whole state, with the time of the next frame, to `path` ([`checkpoint::write`]).
+    pub fn write_checkpoint(&self, path: &Path, next_frame: f64) -> Result<()> {
+        each_dimension!(self, s => checkpoint::write(path, s, next_frame))
+    }
+
+    /// Replaces the state with a checkpoint's (read from `path`, for messages).
+    pub fn restore(&mut self, checkpoint: Checkpoint, path: &Path) -> Result<()> {
+        each_dimension!(self, s => checkpoint.restore(s, path))
+    }
+
     /// Appends the current state as one frame.
     pub fn write_frame(&self, file: &mut ParticleFile) -> Result<()> {
         each_dimension!(self, s => file.write_frame(s.time(), &s.particles).map_err(Error::from))
@@ -141,7 +171,13 @@ pub struct Run {
     dir: PathBuf,
     frames: ParticleFile,
     diagnostics: DiagnosticsCsv,
+    /// DIR/gauges.csv: time and the surface height at each gauge, every step.
+    gauges: Option<DiagnosticsCsv>,
+    /// DIR/breaking.csv, for 2D cases with a wavemaker: written with every frame.
+    breaking: Option<(BreakingTracker, DiagnosticsCsv)>,
     next_frame: f64,
+    /// Simulated time of the next checkpoint; `None` when `output.checkpoint_interval` is 0.
+    next_checkpoint: Option<f64>,
 }
 
 impl Run {
@@ -149,15 +185,101 @@ impl Run {
     pub fn create(case: &Case, dir: &Path) -> Result<Self> {
         let simulation = AnySimulation::new(case)?;
         std::fs::create_dir_all(dir).map_err(|source| Error::Io { path: dir.display().to_string(), source })?;
+        // A checkpoint of an earlier run in this directory no longer matches its outputs.
+        let stale = dir.join(checkpoint::FILE_NAME);
+        match std::fs::remove_file(&stale) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(Error::Io { path: stale.display().to_string(), source: e }),
+            _ => {}
+        }
         let case_path = dir.join("case.toml");
         std::fs::write(&case_path, case.to_toml()).map_err(|source| Error::Io { path: case_path.display().to_string(), source })?;
         let mut frames = ParticleFile::create(&dir.join("particles.vtkhdf"))?;
         let columns = Diagnostics::columns(simulation.dimension());
         let mut diagnostics = DiagnosticsCsv::create(&dir.join("diagnostics.csv"), &columns, &Diagnostics::INTEGER_COLUMNS)?;
+        let mut gauges = None;
+        if !case.output.gauges.is_empty() {
+            let names: Vec<String> = case.output.gauges.iter().map(|x| format!("x={x}")).collect();
+            let columns: Vec<&str> = std::iter::once("time").chain(names.iter().map(String::as_str)).collect();
+            let mut file = DiagnosticsCsv::create(&dir.join("gauges.csv"), &columns, &[])?;
+            file.write_row(&gauge_row(&simulation))?;
+            gauges = Some(file);
+        }
+        let mut breaking = match (&simulation, case.wavemaker.first()) {
+            (AnySimulation::D2(_), Some(w)) => Some((
+                BreakingTracker::new(w.still_water_depth, w.wave_height, case.particles.spacing),
+                DiagnosticsCsv::create(&dir.join("breaking.csv"), &BreakingRow::COLUMNS, &["scattered"])?,
+            )),
+            _ => None,
+        };
+        observe_breaking(&simulation, &mut breaking)?;
         simulation.write_frame(&mut frames)?;
         diagnostics.write_row(&simulation.diagnostics().values())?;
         let next_frame = case.output.interval;
-        Ok(Self { simulation, dir: dir.to_path_buf(), frames, diagnostics, next_frame })
+        let next_checkpoint = first_checkpoint_after(case, 0.0);
+        Ok(Self { simulation, dir: dir.to_path_buf(), frames, diagnostics, gauges, breaking, next_frame, next_checkpoint })
+    }
+
+    /// Continues the run in `dir` from DIR/checkpoint.bin. The state is restored, and the outputs
+    /// are reopened for appending without the rows and frames written after the checkpoint (by a
+    /// run that went on and was killed), so the files end up as an uninterrupted run's. `case`
+    /// must be the checkpoint's, except for `time.end`.
+    pub fn resume(case: &Case, dir: &Path) -> Result<Self> {
+        let path = dir.join(checkpoint::FILE_NAME);
+        let saved = checkpoint::read(&path)?;
+        saved.check_case(case, &path)?;
+        let mut simulation = AnySimulation::new(case)?;
+        let (time, step, next_frame) = (saved.time, saved.step_count, saved.next_frame);
+        simulation.restore(saved, &path)?;
+        let case_path = dir.join("case.toml");
+        std::fs::write(&case_path, case.to_toml()).map_err(|source| Error::Io { path: case_path.display().to_string(), source })?;
+        let frames_path = dir.join("particles.vtkhdf");
+        let breaking = match (&simulation, case.wavemaker.first()) {
+            (AnySimulation::D2(_), Some(w)) => {
+                let mut tracker = BreakingTracker::new(w.still_water_depth, w.wave_height, case.particles.spacing);
+                replay_breaking(&mut tracker, &frames_path, time)?;
+                let mut file = DiagnosticsCsv::open_append(&dir.join("breaking.csv"), &["scattered"])?;
+                file.truncate_after("time", time)?;
+                Some((tracker, file))
+            }
+            _ => None,
+        };
+        let mut frames = ParticleFile::open_append(&frames_path)?;
+        frames.truncate_after(time)?;
+        let mut diagnostics = DiagnosticsCsv::open_append(&dir.join("diagnostics.csv"), &Diagnostics::INTEGER_COLUMNS)?;
+        if diagnostics.columns() != Diagnostics::columns(simulation.dimension()) {
+            return Err(Error::Checkpoint {
+                path: diagnostics.path().display().to_string(),
+                message: "its columns are not those of this build's diagnostics".into(),
+            });
+        }
+        diagnostics.truncate_after("step", step as f64)?;
+        let gauges = match case.output.gauges.is_empty() {
+            true => None,
+            false => {
+                let mut file = DiagnosticsCsv::open_append(&dir.join("gauges.csv"), &[])?;
+                file.truncate_after("time", time)?;
+                Some(file)
+            }
+        };
+        let next_checkpoint = first_checkpoint_after(case, time);
+        Ok(Self { simulation, dir: dir.to_path_buf(), frames, diagnostics, gauges, breaking, next_frame, next_checkpoint })
+    }
+
+    /// Makes the outputs durable (fsync) and writes DIR/checkpoint.bin atomically; returns its
+    /// path. The outputs go first, so a checkpoint never refers to rows that are not on disk.
+    pub fn write_checkpoint(&mut self) -> Result<PathBuf> {
+        self.frames.flush()?;
+        let mut outputs = vec![self.frames.path().to_path_buf(), self.diagnostics.path().to_path_buf()];
+        outputs.extend(self.gauges.iter().map(|g| g.path().to_path_buf()));
+        outputs.extend(self.breaking.iter().map(|(_, b)| b.path().to_path_buf()));
+        for output in &outputs {
+            std::fs::File::open(output)
+                .and_then(|f| f.sync_all())
+                .map_err(|source| Error::Io { path: output.display().to_string(), source })?;
+        }
+        let path = self.dir.join(checkpoint::FILE_NAME);
+        self.simulation.write_checkpoint(&path, self.next_frame)?;
+        Ok(path)
     }
 
     pub fn dir(&self) -> &Path {
@@ -174,12 +296,23 @@ impl Run {
     pub fn step(&mut self) -> Result<Diagnostics> {
         let row = self.simulation.step()?;
         self.diagnostics.write_row(&row.values())?;
+        if let Some(gauges) = &mut self.gauges {
+            gauges.write_row(&gauge_row(&self.simulation))?;
+        }
         let interval = self.simulation.case().output.interval;
         if self.simulation.time() >= self.next_frame - FRAME_TIME_SLACK * interval || self.finished() {
             self.simulation.write_frame(&mut self.frames)?;
+            observe_breaking(&self.simulation, &mut self.breaking)?;
             while self.next_frame <= self.simulation.time() + FRAME_TIME_SLACK * interval {
                 self.next_frame += interval;
             }
+        }
+        let every = self.simulation.case().output.checkpoint_interval;
+        if let Some(next) = self.next_checkpoint
+            && self.simulation.time() >= next - FRAME_TIME_SLACK * every
+        {
+            self.write_checkpoint()?;
+            self.next_checkpoint = Some(advance_past(next, self.simulation.time(), every));
         }
         Ok(row)
     }
@@ -188,4 +321,68 @@ impl Run {
     pub fn frame_count(&self) -> usize {
         self.frames.frame_count()
     }
+}
+
+/// The first checkpoint time after `time` (`None` if checkpoints are off): the multiples of the
+/// interval, accumulated as [`Run::step`] does, so a resumed run writes at the same steps.
+fn first_checkpoint_after(case: &Case, time: f64) -> Option<f64> {
+    let every = case.output.checkpoint_interval;
+    (every > 0.0).then(|| advance_past(every, time, every))
+}
+
+fn advance_past(mut next: f64, time: f64, every: f64) -> f64 {
+    while next <= time + FRAME_TIME_SLACK * every {
+        next += every;
+    }
+    next
+}
+
+/// Brings a fresh tracker to the state it had at `time` by observing the frames written up to
+/// then (the tracker remembers when the wave broke).
+fn replay_breaking(tracker: &mut BreakingTracker, frames: &Path, time: f64) -> Result<()> {
+    for (index, t) in crate::output::read_times(frames)?.into_iter().enumerate().filter(|(_, t)| *t <= time) {
+        let frame = crate::output::read_frame(frames, index)?;
+        let mut particles = crate::particles::Particles::<2>::default();
+        for (x, code) in frame.position.iter().zip(&frame.kind) {
+            let kind = match code {
+                0 => crate::particles::Kind::Fluid,
+                1 => crate::particles::Kind::Wall,
+                _ => crate::particles::Kind::Dummy,
+            };
+            particles.push(crate::particles::Vector::<2>::new(x[0], x[1]), crate::particles::Vector::<2>::zeros(), kind);
+        }
+        tracker.observe(t, &particles);
+    }
+    Ok(())
+}
+
+/// Every region of a case with several must give fluid particles of its own (a region wholly
+/// behind walls is a mistake even when another one fills). Each is built alone with the walls.
+fn every_region_fills<const D: usize>(case: &Case) -> Result<()> {
+    if case.fluid.region.len() < 2 {
+        return Ok(()); // Simulation::new reports a lone region that holds nothing.
+    }
+    for (n, region) in case.fluid.region.iter().enumerate() {
+        let mut alone = case.clone();
+        alone.fluid.region = vec![region.clone()];
+        if crate::geometry::build::<D>(&alone).particles.fluid_count() == 0 {
+            return Err(Error::case(
+                format!("fluid.region[{n}]"),
+                "yields no fluid particle: all its lattice points are behind a wall or within half a spacing of one",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The still-water level of a wavemaker case is y = h0 (the bed at the paddle is at y = 0).
+fn observe_breaking(simulation: &AnySimulation, breaking: &mut Option<(BreakingTracker, DiagnosticsCsv)>) -> Result<()> {
+    if let (AnySimulation::D2(s), Some((tracker, file))) = (simulation, breaking) {
+        file.write_row(&tracker.observe(s.time(), &s.particles).values())?;
+    }
+    Ok(())
+}
+
+fn gauge_row(simulation: &AnySimulation) -> Vec<f64> {
+    std::iter::once(simulation.time()).chain(simulation.gauge_heights()).collect()
 }

@@ -16,6 +16,7 @@ use crate::operators::{
 use crate::particles::{Kind, Particles, Vector};
 use crate::ppe::{PressureSolver, SolveParams, SolveReport};
 use crate::space::Space;
+use crate::wavemaker::Wavemaker;
 use crate::weight::LatticeReference;
 
 /// Lattice reference values of the three radii.
@@ -56,11 +57,15 @@ pub struct Simulation<const D: usize> {
     viscosity: Box<dyn Viscosity<D>>,
     source: Box<dyn PpeSource>,
     solver: PressureSolver,
-    time: f64,
-    step_count: u64,
-    removed: usize,
-    last: Diagnostics,
+    // The clock and counters: with the particles, the state a checkpoint saves (crate::checkpoint).
+    pub(crate) time: f64,
+    pub(crate) step_count: u64,
+    pub(crate) removed: usize,
+    pub(crate) last: Diagnostics,
     scratch: Scratch<D>,
+    /// Each wavemaker with the indices of the particles of its wall. Boundary particles come
+    /// first and are never removed, so these indices stay valid.
+    wavemakers: Vec<(Wavemaker, Vec<usize>)>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -83,7 +88,16 @@ impl<const D: usize> Simulation<D> {
             gradient: LatticeReference::on_lattice::<D>(l0, m.radius_gradient * l0),
             laplacian: LatticeReference::on_lattice::<D>(l0, m.radius_laplacian * l0),
         };
-        let mut particles = geometry::build::<D>(case);
+        let geometry::Built { mut particles, wall_of } = geometry::build::<D>(case);
+        let g = case.fluid.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let wavemakers = case
+            .wavemaker
+            .iter()
+            .map(|w| {
+                let moving = (0..wall_of.len()).filter(|&i| wall_of[i] == w.wall).collect();
+                (Wavemaker::from_case(w, g), moving)
+            })
+            .collect();
         let keep: Vec<bool> = particles.position.iter_mut().map(|x| space.wrap(x)).collect();
         let outside = keep.iter().filter(|k| !**k).count();
         if outside > 0 {
@@ -124,6 +138,7 @@ impl<const D: usize> Simulation<D> {
             last: Diagnostics::default(),
             scratch: Scratch::default(),
             particles: Particles::default(),
+            wavemakers,
         };
         particles.number_density = simulation.number_density_of(&particles);
         simulation.particles = particles;
@@ -204,6 +219,14 @@ impl<const D: usize> Simulation<D> {
             let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
             self.viscosity.acceleration(&stencil, &p.velocity, self.kinematic_viscosity, &references.laplacian, &mut s.acceleration);
         }
+        // Wavemakers: the wall velocity that carries the paddle exactly to ξ(t + Δt).
+        for (wavemaker, moving) in &self.wavemakers {
+            let speed = wavemaker.displacement(self.time, self.time + dt) / dt;
+            for &i in moving {
+                p.velocity[i] = Vector::<D>::zeros();
+                p.velocity[i][0] = speed;
+            }
+        }
         // 3. Predictor: u* = uⁿ + aΔt, r* = rⁿ + u*Δt (walls move with their own velocity).
         let gravity = self.gravity;
         p.velocity.par_iter_mut().zip(s.acceleration.par_iter()).zip(p.kind.par_iter()).for_each(|((u, a), kind)| {
@@ -279,6 +302,12 @@ impl<const D: usize> Simulation<D> {
         s.keep.clear();
         s.keep.extend(p.position.iter_mut().map(|x| space.wrap(x)));
         let leaving = s.keep.iter().filter(|k| !**k).count();
+        if let Some(i) = (0..n).find(|&i| !s.keep[i] && p.kind[i] != Kind::Fluid) {
+            return Err(Error::case(
+                "domain",
+                format!("{:?} particle {i} left the domain at step {} (t = {:.6e} s): the domain must contain the walls' motion", p.kind[i], self.step_count, self.time),
+            ));
+        }
         if leaving > 0 {
             p.retain(&s.keep);
             self.removed += leaving;

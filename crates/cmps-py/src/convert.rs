@@ -35,12 +35,11 @@ pub(crate) fn to_toml(value: &Bound<'_, PyAny>) -> Result<toml::Value, String> {
             .map(toml::Value::Array);
     }
     // NumPy scalars and arrays become Python numbers and lists.
-    if value.hasattr("tolist").unwrap_or(false) {
-        if let Ok(plain) = value.call_method0("tolist") {
-            if !plain.is(value) && !plain.hasattr("tolist").unwrap_or(false) {
-                return to_toml(&plain);
-            }
-        }
+    if value.hasattr("tolist").unwrap_or(false)
+        && let Ok(plain) = value.call_method0("tolist")
+        && !plain.hasattr("tolist").unwrap_or(false)
+    {
+        return to_toml(&plain);
     }
     Err(format!("cannot use a value of type {} (use bool, int, float, str, list or dict)", type_name(value)))
 }

@@ -83,12 +83,12 @@ impl PySimulation {
             };
             steps += 1;
             py.check_signals()?;
-            if let Some(callback) = &callback {
-                if steps % every == 0 || done {
-                    let answer = callback.call1((report.clone(),))?;
-                    if answer.is_instance_of::<PyBool>() && !answer.is_truthy()? {
-                        return Ok(report);
-                    }
+            if let Some(callback) = &callback
+                && (steps.is_multiple_of(every) || done)
+            {
+                let answer = callback.call1((report.clone(),))?;
+                if answer.is_instance_of::<PyBool>() && !answer.is_truthy()? {
+                    return Ok(report);
                 }
             }
             if done {
@@ -126,8 +126,9 @@ impl PySimulation {
         Ok(path.display().to_string())
     }
 
-    /// Closes the particle file of `write_frame`, if one is open (it is flushed after every
-    /// frame, so this only releases it, e.g. for another Simulation to write there).
+    /// Closes the particle file of `write_frame`, if one is open. Frames are flushed as they are
+    /// written, but HDF5 locks a file open for writing: close it before reading it (e.g. with
+    /// VTK) in this process or letting another Simulation write there.
     fn close(&mut self) {
         self.frames = None;
     }

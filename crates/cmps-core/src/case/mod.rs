@@ -1,7 +1,11 @@
 //! Case files: reading TOML, applying `key.path=value` overrides, and validating values.
 
+mod estimate;
+mod locate;
 mod schema;
 
+pub use estimate::{available_memory, SizeEstimate, FALLBACK_MEMORY_BYTES};
+pub use locate::key_line;
 pub use schema::*;
 
 use std::path::Path;
@@ -294,6 +298,25 @@ impl Validator {
                 self.vector(&format!("{key}.velocity"), v);
             }
         }
+        for (n, wavemaker) in case.wavemaker.iter().enumerate() {
+            let key = format!("wavemaker[{n}]");
+            self.positive(&format!("{key}.wave_height"), wavemaker.wave_height);
+            self.positive(&format!("{key}.still_water_depth"), wavemaker.still_water_depth);
+            self.non_negative(&format!("{key}.start"), wavemaker.start);
+            match case.wall.get(wavemaker.wall) {
+                None => self.problem(format!("{key}.wall"), format!("there is no wall {} (the case has {})", wavemaker.wall, case.wall.len())),
+                Some(w) if w.polyline.is_none() || d != 2 => self.problem(format!("{key}.wall"), "a wavemaker moves a 2D polyline wall"),
+                Some(_) => {}
+            }
+            if case.fluid.gravity.iter().all(|g| *g == 0.0) {
+                self.problem(format!("{key}"), "a solitary-wave paddle needs gravity (its celerity is √(g(h + H)))");
+            }
+        }
+        for (n, x) in case.output.gauges.iter().enumerate() {
+            if !x.is_finite() || (domain_ok && (*x < case.domain.min[0] || *x > case.domain.max[0])) {
+                self.problem(format!("output.gauges[{n}]"), format!("{x} is not inside the domain along x"));
+            }
+        }
         let m = &case.method;
         for (key, r) in [
             ("method.radius_number_density", m.radius_number_density),
@@ -333,6 +356,48 @@ impl Validator {
             self.problem("solver.max_iterations", "must be at least 1");
         }
         self.positive("output.interval", case.output.interval);
+        self.non_negative("output.checkpoint_interval", case.output.checkpoint_interval);
+        let radii_ok = [m.radius_number_density, m.radius_gradient, m.radius_laplacian].iter().all(|r| r.is_finite() && *r > 1.0);
+        if l0.is_finite() && l0 > 0.0 && radii_ok {
+            self.overlapping_regions(&case.fluid.region, l0);
+            let (available, source) = estimate::available_memory();
+            if let Some((key, message)) = estimate::too_large(&case.estimate_size(), available, source) {
+                self.problem(key, message);
+            }
+        }
+    }
+
+    /// Fluid regions must not share volume: their particles would sit on top of each other.
+    fn overlapping_regions(&mut self, regions: &[Region], l0: f64) {
+        for b in 1..regions.len() {
+            for a in 0..b {
+                if overlap_depth(&regions[a], &regions[b], self.dimension).is_some_and(|depth| depth > OVERLAP_SLACK * l0) {
+                    self.problem(format!("fluid.region[{b}]"), format!("overlaps fluid.region[{a}]: their particles would sit on top of each other"));
+                }
+            }
+        }
+    }
+}
+
+/// Regions that only touch (share a face) do not overlap; round-off in their corners is below
+/// this fraction of the spacing.
+const OVERLAP_SLACK: f64 = 1e-6;
+
+/// How deep two regions overlap [m] (negative if apart); `None` if a vector is invalid.
+fn overlap_depth(a: &Region, b: &Region, d: usize) -> Option<f64> {
+    let valid = |v: &[f64]| v.len() == d && v.iter().all(|x| x.is_finite());
+    let distance_to_box = |c: &[f64], min: &[f64], max: &[f64]| (0..d).map(|k| (c[k] - c[k].clamp(min[k].min(max[k]), max[k].max(min[k]))).powi(2)).sum::<f64>().sqrt();
+    match (a, b) {
+        (Region::Box { min: a0, max: a1, .. }, Region::Box { min: b0, max: b1, .. }) => {
+            (valid(a0) && valid(a1) && valid(b0) && valid(b1))
+                .then(|| (0..d).map(|k| a1[k].min(b1[k]) - a0[k].max(b0[k])).fold(f64::INFINITY, f64::min))
+        }
+        (Region::Circle { center: ca, radius: ra, .. }, Region::Circle { center: cb, radius: rb, .. }) => (valid(ca) && valid(cb))
+            .then(|| ra + rb - (0..d).map(|k| (ca[k] - cb[k]).powi(2)).sum::<f64>().sqrt()),
+        (Region::Box { min, max, .. }, Region::Circle { center, radius, .. })
+        | (Region::Circle { center, radius, .. }, Region::Box { min, max, .. }) => {
+            (valid(min) && valid(max) && valid(center)).then(|| radius - distance_to_box(center, min, max))
+        }
     }
 }
 

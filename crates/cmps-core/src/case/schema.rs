@@ -22,6 +22,9 @@ pub struct Case {
     /// Walls: polylines (2D) or open-top tanks (2D and 3D). Default: none.
     #[serde(default)]
     pub wall: Vec<Wall>,
+    /// Wavemakers, each moving one wall. Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wavemaker: Vec<Wavemaker>,
     #[serde(default)]
     pub method: Method,
     pub time: Time,
@@ -285,6 +288,30 @@ fn default_collision_restitution() -> f64 {
     0.2
 }
 
+/// A wall that moves along x on a prescribed trajectory (2D).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wavemaker {
+    /// "piston-solitary": Goring's (1978) piston for a first-order solitary wave.
+    pub kind: WavemakerKind,
+    /// H0 [m].
+    pub wave_height: f64,
+    /// h0 [m], the still-water depth in front of the paddle.
+    pub still_water_depth: f64,
+    /// Index of the `[[wall]]` it moves (0-based). Default 0.
+    #[serde(default)]
+    pub wall: usize,
+    /// Time the paddle starts [s]. Default 0.
+    #[serde(default)]
+    pub start: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WavemakerKind {
+    PistonSolitary,
+}
+
 /// The reference pressure of the CMPS pair term.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -373,7 +400,7 @@ pub struct Solver {
     /// Conjugate-gradient iteration cap. Default 5000.
     #[serde(default = "default_max_iterations")]
     pub max_iterations: usize,
-    /// "jacobi". Default "jacobi".
+    /// "jacobi", "ic0" (incomplete Cholesky) or "none". Default "jacobi".
     #[serde(default)]
     pub preconditioner: Preconditioner,
     /// What a solve that does not converge does: "fail" (exit 1) or "warn" (continue with the
@@ -404,8 +431,11 @@ fn default_max_iterations() -> usize {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preconditioner {
+    /// z = D⁻¹r.
     #[default]
     Jacobi,
+    /// Incomplete Cholesky with zero fill (Saad 2003, §10.3; see `ppe::Ic0`).
+    Ic0,
     None,
 }
 
@@ -423,11 +453,20 @@ pub struct Output {
     /// Simulated seconds between particle frames. Default 0.01.
     #[serde(default = "default_interval")]
     pub interval: f64,
+    /// x positions [m] of wave gauges: the free-surface height there is written to
+    /// DIR/gauges.csv every step. Default: none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub gauges: Vec<f64>,
+    /// Simulated seconds between checkpoints (DIR/checkpoint.bin, the full state, from which
+    /// `cmps run --resume` continues bit-identically). Default 0: none, except when the run is
+    /// interrupted (SIGINT, SIGTERM).
+    #[serde(default)]
+    pub checkpoint_interval: f64,
 }
 
 impl Default for Output {
     fn default() -> Self {
-        Self { interval: default_interval() }
+        Self { interval: default_interval(), gauges: Vec::new(), checkpoint_interval: 0.0 }
     }
 }
 

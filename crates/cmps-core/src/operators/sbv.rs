@@ -45,6 +45,15 @@
 //!   r_e = 3.1 l0 in 2D, 1.02 in 3D), and one constant cannot fix that: pure extension
 //!   u = (x², −2xy) comes out 11 % too strong in 2D (0.9 % in 3D). The unit tests check the
 //!   lattice formula above to round-off and the isotropic limit within that anisotropy.
+//!
+//! # Sensitivity to the particle arrangement
+//! Eq 30's gradient does not vanish at the cut-off (|∇w| = 1/r_e at r = r_e, while w itself is
+//! continuous), so the operator jumps whenever a neighbour crosses r_e. On a square lattice
+//! sheared by γ (rows k shifted by k·γ·l0, as the layers of a shear flow slide) the first pair
+//! crosses r_e = 3.1 l0 at γ = 0.066, and the response to simple shear jumps by 8 % (eq 4 moves
+//! by 0.2 %): see the test `sheared_lattice_shows_the_jump_at_the_cut_off`. A flow whose
+//! particles are sheared by more than a few per cent therefore sees a viscosity a few per cent
+//! off, whatever l0.
 
 use rayon::prelude::*;
 
@@ -352,6 +361,45 @@ mod tests {
         let reference = LatticeReference::on_lattice::<3>(L0, R_E);
         let ratio = n0_sbv::<3>(L0, R_E) / reference.n0;
         assert!((ratio - 0.6481).abs() < 5e-5, "3D r_e = 3.1 l0: paper/consistent = {ratio:.5}, documented 0.6481");
+    }
+
+    /// Lattice shear γ up to which no neighbour crosses r_e = 3.1 l0 (the first crossing is at
+    /// γ = 3 − √(3.1² − 1) = 0.066).
+    const SMALL_SHEAR: f64 = 0.06;
+    /// Departure of either operator from ν∇²u for simple shear on a lattice sheared by at most
+    /// SMALL_SHEAR: measured 0.2 % (eq 4) and 0.05 % (strain-based).
+    const SHEARED_LATTICE_DRIFT: f64 = 0.005;
+    /// The jump of the strain-based operator once pairs have crossed r_e (γ = 0.1): measured 8.4 %.
+    const CUT_OFF_JUMP: f64 = 0.05;
+
+    #[test]
+    fn sheared_lattice_shows_the_jump_at_the_cut_off() {
+        let reference = LatticeReference::on_lattice::<2>(L0, R_E);
+        let sbv = StrainBased::new::<2>(L0, &reference, StrainBasedNormalisation::Consistent);
+        let field = quadratic("(y², 0)", &[(0, 1, 1, 2.0)]);
+        let side = 21i64;
+        let departure = |gamma: f64, operator: &dyn Viscosity<2>| {
+            let positions: Vec<Vector<2>> = (0..side * side)
+                .map(|c| {
+                    let (m, k) = (c % side - side / 2, c / side - side / 2);
+                    Vector::<2>::new((m as f64 + k as f64 * gamma) * L0, k as f64 * L0)
+                })
+                .collect();
+            let velocity: Vec<Vector<2>> = positions.iter().map(|x| Vector::<2>::new(field.at(&Vector::<3>::new(x[0], x[1], 0.0))[0], 0.0)).collect();
+            let space = Space::new(Vector::<2>::repeat(-(side as f64) * L0), Vector::<2>::repeat(side as f64 * L0), [false; 2]);
+            let a = accelerations::<2>(operator, &positions, &space, &velocity, &reference);
+            let centre = (side * side / 2) as usize;
+            (a[centre][0] - 2.0 * NU).abs() / (2.0 * NU)
+        };
+        for gamma in [0.0, 0.02, 0.04, SMALL_SHEAR] {
+            for (name, operator) in [("eq 4", &Laplacian as &dyn Viscosity<2>), ("SBV", &sbv)] {
+                let e = departure(gamma, operator);
+                assert!(e < SHEARED_LATTICE_DRIFT, "{name} on a lattice sheared by γ = {gamma}: departs {e:.4} from ν∇²u, allowed {SHEARED_LATTICE_DRIFT}");
+            }
+        }
+        let (e_sbv, e_lap) = (departure(0.1, &sbv), departure(0.1, &Laplacian));
+        println!("γ = 0.1: SBV departs {e_sbv:.4}, eq 4 departs {e_lap:.4}");
+        assert!(e_sbv > CUT_OFF_JUMP && e_lap < SHEARED_LATTICE_DRIFT, "γ = 0.1: SBV departs {e_sbv:.4} (expected a jump > {CUT_OFF_JUMP}), eq 4 {e_lap:.4} (expected < {SHEARED_LATTICE_DRIFT})");
     }
 
     #[test]

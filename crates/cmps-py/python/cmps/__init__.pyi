@@ -1,7 +1,7 @@
 """Type stubs of cmps: MPS and CMPS (Khayyer & Gotoh 2008) incompressible free-surface flow."""
 
 import os
-from typing import Any, Callable, Final, Mapping, Optional, Tuple, Union
+from typing import Any, Callable, Final, Mapping, Optional, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -41,6 +41,7 @@ class OutputError(CmpsError):
 
 _OverrideValue = Union[bool, int, float, str, "list[Any]", "tuple[Any, ...]", "dict[str, Any]", np.generic, np.ndarray]
 
+@final
 class Case:
     """A validated case: what to simulate and how. Immutable; ``with_overrides`` returns a new
     one."""
@@ -72,8 +73,9 @@ class Case:
     @property
     def dimension(self) -> int:
         """``domain.dimension``: 2 or 3."""
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
+@final
 class StepReport:
     """What one step did: the diagnostics.csv row of the step (fields named like its columns)."""
 
@@ -119,11 +121,12 @@ class StepReport:
     def to_dict(self) -> "dict[str, Union[int, float]]":
         """The report as a dict with the columns of diagnostics.csv as keys."""
 
+@final
 class Simulation:
     """A running simulation of a Case, in 2D or 3D. Particle arrays are copies: read them after a
     step; set ``velocities`` to change the fluid's velocities."""
 
-    def __init__(self, case: Case) -> None:
+    def __new__(cls, case: Case) -> "Simulation":
         """Builds the initial particles of ``case`` (fluid regions, walls, dummy layers). Raises
         CaseError if the case cannot be simulated (e.g. no fluid particle, particles outside the
         domain)."""
@@ -156,7 +159,9 @@ class Simulation:
         ``close()``, a call for another directory, or the end of the simulation. Raises
         OutputError."""
     def close(self) -> None:
-        """Closes the particle file of ``write_frame``, if one is open."""
+        """Closes the particle file of ``write_frame``, if one is open. Frames are flushed as
+        they are written, but HDF5 locks a file open for writing: close it before reading it
+        (e.g. with VTK) in this process or letting another Simulation write there."""
     @property
     def time(self) -> float:
         """Simulated time [s]."""

@@ -1,0 +1,93 @@
+//! The pressure solve on the dam break: matrix assembly, the sparse matrix-vector product, and
+//! one CG solve from zero (cold) and from the previous step's pressure (warm), per
+//! preconditioner. The side file records unknowns, non-zeros and CG iterations.
+
+mod common;
+
+use std::hint::black_box;
+
+use cmps_core::case::Preconditioner;
+use cmps_core::neighbour::{CellGrid, NeighbourList};
+use cmps_core::operators::{self, PpeSource, StandardSource, Stencil};
+use cmps_core::particles::Kind;
+use cmps_core::ppe::{PressureSolver, SolveParams};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+/// Warm-up steps: the collapse under way, so the warm start is a real previous pressure.
+const WARM_UP_STEPS: usize = 5;
+const PRECONDITIONERS: [(&str, Preconditioner); 2] = [("jacobi", Preconditioner::Jacobi), ("ic0", Preconditioner::Ic0)];
+
+fn pressure_solve(c: &mut Criterion) {
+    for n in common::sizes() {
+        let (simulation, _) = common::warmed_up(n, "mps", "ic0", WARM_UP_STEPS);
+        let case = simulation.case().clone();
+        let p = &simulation.particles;
+        let space = simulation.space();
+        let references = simulation.references();
+        let cutoff = case.largest_radius();
+        // The PPE of the current positions, as stages 5–8 of a step build it.
+        let grid = CellGrid::build(&p.position, space, cutoff);
+        let neighbours = NeighbourList::build(&p.position, space, &grid, cutoff);
+        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &neighbours, space };
+        let mut n_star = vec![0.0; p.len()];
+        operators::number_density(&stencil, references.number_density.r_e, &mut n_star);
+        let n0 = references.number_density.n0;
+        let free_surface: Vec<bool> =
+            (0..p.len()).map(|i| p.kind[i] != Kind::Dummy && n_star[i] < case.method.surface_threshold * n0).collect();
+        let dt = simulation.diagnostics().dt;
+        let mut source = vec![0.0; p.len()];
+        StandardSource { relaxation: case.method.source_relaxation }.source(&n_star, n0, case.fluid.density, dt, &mut source);
+        let compressibility_term = case.fluid.density * case.method.compressibility / (dt * dt);
+        let mut solver = PressureSolver::default();
+        let assembly = solver.assemble(&stencil, &free_surface, &references.laplacian, compressibility_term);
+        let count = p.len();
+        let mut meta = vec![
+            ("particles", count.to_string()),
+            ("unknowns", assembly.unknowns.to_string()),
+            ("nonzeros", assembly.nonzeros.to_string()),
+        ];
+
+        let mut group = c.benchmark_group("pressure");
+        group.throughput(Throughput::Elements(count as u64));
+        group.bench_function(BenchmarkId::new("assemble", n), |b| {
+            b.iter(|| solver.assemble(black_box(&stencil), &free_surface, &references.laplacian, compressibility_term))
+        });
+        let x: Vec<f64> = (0..assembly.unknowns).map(|r| 1.0 + (r % 7) as f64).collect();
+        let mut y = vec![0.0; assembly.unknowns];
+        group.bench_function(BenchmarkId::new("spmv", n), |b| b.iter(|| solver.matrix().multiply(black_box(&x), &mut y)));
+        let mut pressure = vec![0.0; count];
+        for (name, preconditioner) in PRECONDITIONERS {
+            let params = SolveParams {
+                tolerance: case.solver.tolerance,
+                absolute_tolerance: case.solver.absolute_tolerance,
+                max_iterations: case.solver.max_iterations,
+                preconditioner,
+            };
+            for (start, initial) in [("cold", None), ("warm", Some(&p.pressure))] {
+                let reset = |pressure: &mut Vec<f64>| match initial {
+                    Some(previous) => pressure.copy_from_slice(previous),
+                    None => pressure.fill(0.0),
+                };
+                reset(&mut pressure);
+                let report = solver.solve_assembled(&source, &params, &mut pressure);
+                assert!(report.converged, "{name} {start}: {report:?}");
+                meta.push((leak(format!("iterations_{name}_{start}")), report.iterations.to_string()));
+                group.bench_function(BenchmarkId::new(format!("solve_{start}_{name}"), n), |b| {
+                    b.iter(|| {
+                        reset(&mut pressure);
+                        solver.solve_assembled(black_box(&source), &params, &mut pressure)
+                    })
+                });
+            }
+        }
+        group.finish();
+        common::write_meta(&format!("pressure_{n}"), &meta);
+    }
+}
+
+fn leak(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
+}
+
+criterion_group! { name = benches; config = common::criterion(); targets = pressure_solve }
+criterion_main!(benches);

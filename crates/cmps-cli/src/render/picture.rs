@@ -1,0 +1,289 @@
+//! Layout and drawing of a picture: a grid of panels (one frame each, particles as discs), each
+//! with a caption, and one colour bar (or, for kinds, a legend) on the right.
+
+use cmps_core::Error;
+
+use super::canvas::{Canvas, Rect, Typeface};
+use super::colour::{self, Rgb};
+use super::frame::{Frame, Quantity};
+
+/// One panel: a frame and how to draw it.
+pub struct Panel {
+    pub frame: Frame,
+    /// Particle spacing l0 [m]: discs of diameter l0 touch on the lattice.
+    pub l0: f64,
+    /// Written above the panel.
+    pub caption: String,
+}
+
+/// Everything one PNG shows. Panels are stored row by row.
+pub struct Picture {
+    pub rows: usize,
+    pub columns: usize,
+    pub panels: Vec<Panel>,
+    /// [xmin, xmax, ymin, ymax] [m], shared by every panel.
+    pub window: [f64; 4],
+    pub quantity: Quantity,
+    /// Colour scale [lo, hi] (lo < hi), ignored for [`Quantity::Kind`].
+    pub range: (f64, f64),
+    pub title: Option<String>,
+    /// Image width [px].
+    pub width: u32,
+}
+
+/// Largest image height drawn [px]: a window far taller than wide at a large width would
+/// otherwise ask for gigabytes.
+const MAX_HEIGHT: i64 = 20_000;
+/// Narrowest panel that still shows anything [px].
+const MIN_PANEL_WIDTH: i64 = 16;
+/// Smallest disc radius [px], so coarse runs at small widths stay visible.
+const MIN_RADIUS: f64 = 1.0;
+/// Text size [px] at the default width of 1200 px; it scales with the width.
+const FONT_AT_1200: f64 = 20.0;
+const MIN_FONT: f64 = 11.0;
+
+/// Draws the picture; returns it and each panel's plot rectangle (the pixels the window maps to).
+pub fn draw(picture: &Picture, face: &Typeface) -> Result<(Canvas, Vec<Rect>), Error> {
+    let f = (FONT_AT_1200 * picture.width as f64 / 1200.0).max(MIN_FONT);
+    let px = |k: f64| (k * f).round() as i64;
+    let (margin, gap, caption_h) = (px(1.0), px(0.8), px(1.6));
+    let title_h = if picture.title.is_some() { px(2.0) } else { 0 };
+
+    let scale = ColourScale::new(picture, face, f);
+    let [xmin, xmax, ymin, ymax] = picture.window;
+    let columns = picture.columns as i64;
+    let available = picture.width as i64 - 2 * margin - scale.width - (columns - 1) * gap;
+    let plot_w = available / columns;
+    if plot_w < MIN_PANEL_WIDTH {
+        return Err(Error::Case {
+            key: "--width".into(),
+            message: format!("{} px leaves no room for {columns} panels and the colour bar", picture.width),
+        });
+    }
+    let plot_h = ((plot_w as f64 * (ymax - ymin) / (xmax - xmin)).round() as i64).max(1);
+    let top = margin + title_h;
+    let rows = picture.rows as i64;
+    let grid_bottom = top + rows * (caption_h + plot_h) + (rows - 1) * gap;
+    let height = (grid_bottom + margin).max(top + caption_h + scale.min_height + margin);
+    if height > MAX_HEIGHT {
+        return Err(Error::Case {
+            key: "--window".into(),
+            message: format!(
+                "the picture would be {height} px tall (at most {MAX_HEIGHT}): choose a wider window or a smaller --width"
+            ),
+        });
+    }
+
+    let mut canvas = Canvas::new(picture.width, height as u32, colour::WHITE);
+    if let Some(title) = &picture.title {
+        face.draw(&mut canvas, title, margin as f64, (margin + px(1.35)) as f64, 1.3 * f, colour::BLACK);
+    }
+    let mut plots = Vec::with_capacity(picture.panels.len());
+    for (k, panel) in picture.panels.iter().enumerate() {
+        let (r, c) = ((k / picture.columns) as i64, (k % picture.columns) as i64);
+        let plot = Rect::new(
+            margin + c * (plot_w + gap),
+            top + r * (caption_h + plot_h + gap) + caption_h,
+            plot_w,
+            plot_h,
+        );
+        let baseline = (plot.y0 - px(0.45)) as f64;
+        face.draw(&mut canvas, &panel.caption, plot.x0 as f64, baseline, f, colour::BLACK);
+        draw_particles(&mut canvas, picture, panel, plot);
+        canvas.outline_rect(plot, colour::FRAME);
+        plots.push(plot);
+    }
+    let bar_x = margin + columns * plot_w + (columns - 1) * gap + margin;
+    let bar = Rect { x0: bar_x, y0: top + caption_h, x1: bar_x + scale.bar_w, y1: grid_bottom };
+    scale.draw(&mut canvas, face, picture, bar);
+    Ok((canvas, plots))
+}
+
+/// The particles of one panel as discs, dummy then wall then fluid (fluid on top), clipped to `plot`.
+fn draw_particles(canvas: &mut Canvas, picture: &Picture, panel: &Panel, plot: Rect) {
+    let [xmin, xmax, ymin, ymax] = picture.window;
+    let (sx, sy) = (plot.width() as f64 / (xmax - xmin), plot.height() as f64 / (ymax - ymin));
+    let radius = (0.5 * panel.l0 * sx).max(MIN_RADIUS);
+    let frame = &panel.frame;
+    let layer = |kind: u8| match kind {
+        2 => 0,
+        0 => 2,
+        _ => 1,
+    };
+    for pass in 0..3 {
+        for i in (0..frame.position.len()).filter(|&i| layer(frame.kind[i]) == pass) {
+            let [x, y] = frame.position[i];
+            let cx = plot.x0 as f64 + (x - xmin) * sx;
+            let cy = plot.y0 as f64 + (ymax - y) * sy;
+            canvas.disc(cx, cy, radius, particle_colour(picture, frame.kind[i], frame.value[i]), plot);
+        }
+    }
+}
+
+fn particle_colour(picture: &Picture, kind: u8, value: f64) -> Rgb {
+    if picture.quantity == Quantity::Kind || kind != 0 {
+        return colour::kind_colour(kind);
+    }
+    if !value.is_finite() {
+        return colour::NOT_FINITE;
+    }
+    let (lo, hi) = picture.range;
+    colour::viridis((value - lo) / (hi - lo))
+}
+
+/// The colour bar with its tick labels and caption, or for kinds a legend; sized before layout.
+struct ColourScale {
+    f: f64,
+    /// Width of the whole column right of the panels, margin included [px].
+    width: i64,
+    bar_w: i64,
+    /// Height the column needs below the caption row [px].
+    min_height: i64,
+    labels: Vec<(f64, String)>,
+}
+
+const KINDS: [(u8, &str); 3] = [(0, "fluid"), (1, "wall"), (2, "dummy")];
+
+impl ColourScale {
+    fn new(picture: &Picture, face: &Typeface, f: f64) -> Self {
+        let px = |k: f64| (k * f).round() as i64;
+        let caption_w = face.width(picture.quantity.caption(), f).ceil() as i64;
+        if picture.quantity == Quantity::Kind {
+            let names = KINDS.iter().map(|(_, n)| face.width(n, f).ceil() as i64).max().unwrap_or(0);
+            let legend_w = px(1.5) + names;
+            return Self {
+                f,
+                width: px(1.0) + legend_w.max(caption_w),
+                bar_w: px(1.0),
+                min_height: px(1.6) * KINDS.len() as i64,
+                labels: Vec::new(),
+            };
+        }
+        let labels = tick_labels(picture.range);
+        let label_w = labels.iter().map(|(_, s)| face.width(s, f).ceil() as i64).max().unwrap_or(0);
+        let bar_w = px(1.1);
+        let column = bar_w + px(0.35) + px(0.3) + label_w;
+        Self { f, width: px(1.0) + column.max(caption_w), bar_w, min_height: px(4.0), labels }
+    }
+
+    fn draw(&self, canvas: &mut Canvas, face: &Typeface, picture: &Picture, bar: Rect) {
+        let f = self.f;
+        let px = |k: f64| (k * f).round() as i64;
+        let caption_baseline = (bar.y0 - px(0.45)) as f64;
+        face.draw(canvas, picture.quantity.caption(), bar.x0 as f64, caption_baseline, f, colour::BLACK);
+        if picture.quantity == Quantity::Kind {
+            for (k, (code, name)) in KINDS.iter().enumerate() {
+                let y = bar.y0 + px(0.3) + k as i64 * px(1.6);
+                let swatch = Rect::new(bar.x0, y, px(1.0), px(1.0));
+                canvas.fill_rect(swatch, colour::kind_colour(*code));
+                canvas.outline_rect(swatch, colour::FRAME);
+                let baseline = (y as f64 + 0.5 * px(1.0) as f64 + 0.5 * face.cap_height(f)).round();
+                face.draw(canvas, name, (bar.x0 + px(1.5)) as f64, baseline, f, colour::BLACK);
+            }
+            return;
+        }
+        let h = bar.height();
+        for y in bar.y0..bar.y1 {
+            let s = (bar.y1 - 1 - y) as f64 / (h - 1).max(1) as f64;
+            canvas.fill_rect(Rect { y0: y, y1: y + 1, ..bar }, colour::viridis(s));
+        }
+        canvas.outline_rect(bar, colour::FRAME);
+        let (lo, hi) = picture.range;
+        let ends_only = (h as f64) < 1.5 * f * self.labels.len() as f64;
+        for (k, (value, text)) in self.labels.iter().enumerate() {
+            let is_end = k == 0 || k == self.labels.len() - 1;
+            if ends_only && !is_end {
+                continue;
+            }
+            let y = (bar.y1 as f64 - (value - lo) / (hi - lo) * h as f64).round() as i64;
+            let y = y.clamp(bar.y0, bar.y1 - 1);
+            canvas.fill_rect(Rect { x0: bar.x1, y0: y, x1: bar.x1 + px(0.35), y1: y + 1 }, colour::FRAME);
+            // Centred on its tick, but kept within the bar's height (clear of the caption above).
+            let cap = face.cap_height(f);
+            let baseline = (y as f64 + 0.5 * cap).clamp(bar.y0 as f64 + cap, bar.y1 as f64).round();
+            face.draw(canvas, text, (bar.x1 + px(0.65)) as f64, baseline, f, colour::BLACK);
+        }
+    }
+}
+
+/// Tick labels for the colour bar, bottom to top: the exact ends of the range, and the round
+/// values (1, 2 or 5 × 10^k apart, about five of them) between, except those crowding an end.
+pub fn tick_labels((lo, hi): (f64, f64)) -> Vec<(f64, String)> {
+    let step = nice_step((hi - lo) / 5.0);
+    let magnitude = lo.abs().max(hi.abs());
+    let scientific = !(1e-3..1e6).contains(&magnitude) || step < 1e-4;
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    let format = |v: f64, decimals: usize| {
+        if scientific {
+            format!("{v:.2e}")
+        } else {
+            // Avoid "-0".
+            let v = if v.abs() < 0.5 * step * 1e-6 { 0.0 } else { v };
+            format!("{v:.decimals$}")
+        }
+    };
+    // The ends show one digit more than the ticks, and at least three significant ones, unless
+    // they are round values themselves.
+    let end = |v: f64| {
+        if ((v / step).round() - v / step).abs() < ROUND_END {
+            return format(v, decimals);
+        }
+        let significant = if v == 0.0 { 0.0 } else { 2.0 - v.abs().log10().floor() };
+        format(v, (decimals + 1).max(significant.max(0.0) as usize))
+    };
+    // Round ticks closer than this to an end would overprint its label.
+    let crowd = 0.3 * step;
+    let mut labels = vec![(lo, end(lo))];
+    let mut k = (lo / step).ceil();
+    while k * step < hi - crowd {
+        if k * step > lo + crowd {
+            labels.push((k * step, format(k * step, decimals)));
+        }
+        k += 1.0;
+    }
+    labels.push((hi, end(hi)));
+    labels
+}
+
+/// How close (in steps) an end of the range must be to a multiple of the tick step to be written
+/// like a tick.
+const ROUND_END: f64 = 1e-9;
+
+/// The 1-, 2- or 5 × 10^k value nearest `raw`.
+fn nice_step(raw: f64) -> f64 {
+    let power = 10f64.powf(raw.log10().floor());
+    let mantissa = raw / power;
+    let nice = if mantissa < 1.5 {
+        1.0
+    } else if mantissa < 3.0 {
+        2.0
+    } else if mantissa < 7.0 {
+        5.0
+    } else {
+        10.0
+    };
+    nice * power
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_between_exact_ends() {
+        let labels: Vec<String> = tick_labels((0.0, 2873.4)).into_iter().map(|(_, s)| s).collect();
+        assert_eq!(labels, ["0", "500", "1000", "1500", "2000", "2500", "2873.4"]);
+        let labels: Vec<String> = tick_labels((-0.2, 1.0)).into_iter().map(|(_, s)| s).collect();
+        assert_eq!(labels, ["-0.2", "0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
+        let labels: Vec<String> = tick_labels((-0.25, 1.0)).into_iter().map(|(_, s)| s).collect();
+        assert_eq!(labels, ["-0.250", "0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
+        let labels: Vec<String> = tick_labels((0.0342, 3.833)).into_iter().map(|(_, s)| s).collect();
+        assert_eq!(labels, ["0.0342", "1", "2", "3", "3.83"]);
+    }
+
+    #[test]
+    fn ticks_switch_to_scientific_for_large_values() {
+        let labels = tick_labels((0.0, 3.0e6));
+        assert!(labels.iter().all(|(_, s)| s.contains('e')), "{labels:?}");
+    }
+}

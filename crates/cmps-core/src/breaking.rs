@@ -1,0 +1,207 @@
+//! Breaking diagnostics of a plunging wave (paper section 6): the breaking point, where the
+//! wave face first becomes vertical; the plunging jet tip (x_t, y_t); the plunging jet length
+//! L1, the horizontal distance from the jet tip to the nearest point of the wave face that is
+//! vertical; and the count of scattered particles.
+//!
+//! Everything is measured on the water above the still-water level, in horizontal slabs one
+//! spacing thick: x_front(y) is the most shoreward fluid particle of the slab at height y. Below
+//! breaking, x_front falls with height (the face leans forward less than vertical); the face is
+//! vertical when some slab lies at or ahead of a lower slab. After breaking, the jet tip is the
+//! most shoreward particle above the still-water level, and the face under the jet is the set of
+//! slabs below the tip: its most shoreward point is where it is vertical.
+
+use crate::neighbour::{CellGrid, NeighbourList};
+use crate::particles::{Kind, Particles, Vector};
+use crate::space::Space;
+
+/// Slabs start this fraction of H above the still-water level (below it lies the still water
+/// ahead of the wave, whose shoreline is no part of the face).
+const FACE_BOTTOM: f64 = 0.1;
+/// A particle of the water body has at least this many fluid neighbours within 1.5 l0; fewer,
+/// and it is spray, left out of the face and the jet (but counted as scattered if it has ≤ 1).
+const BODY_MIN_NEIGHBOURS: usize = 3;
+/// A scattered particle has at most this many fluid neighbours within 2.1 l0.
+const SCATTERED_MAX_NEIGHBOURS: usize = 1;
+/// The face counts as vertical when a higher slab reaches within this fraction of l0 of a lower
+/// slab's front (one particle row cannot resolve a slope finer than that).
+const VERTICAL_SLACK: f64 = 0.5;
+
+/// One row of DIR/breaking.csv.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BreakingRow {
+    pub time: f64,
+    /// Breaking point and time (NaN before breaking).
+    pub x_b: f64,
+    pub t_b: f64,
+    /// Plunging jet tip (NaN before breaking).
+    pub x_t: f64,
+    pub y_t: f64,
+    /// Plunging jet length (NaN when there is no jet above a face).
+    pub l1: f64,
+    pub scattered: usize,
+}
+
+impl BreakingRow {
+    pub const COLUMNS: [&'static str; 7] = ["time", "x_b", "t_b", "x_t", "y_t", "L1", "scattered"];
+
+    pub fn values(&self) -> Vec<f64> {
+        vec![self.time, self.x_b, self.t_b, self.x_t, self.y_t, self.l1, self.scattered as f64]
+    }
+}
+
+/// Follows one wave from its approach to its impingement.
+#[derive(Clone, Debug)]
+pub struct BreakingTracker {
+    still_level: f64,
+    wave_height: f64,
+    l0: f64,
+    breaking: Option<(f64, f64)>,
+}
+
+impl BreakingTracker {
+    /// `still_level` is the height of the still-water surface (y), `wave_height` H0.
+    pub fn new(still_level: f64, wave_height: f64, l0: f64) -> Self {
+        Self { still_level, wave_height, l0, breaking: None }
+    }
+
+    /// Breaking point and time, once the face has been vertical.
+    pub fn breaking(&self) -> Option<(f64, f64)> {
+        self.breaking
+    }
+
+    /// Measures one state.
+    pub fn observe(&mut self, time: f64, particles: &Particles<2>) -> BreakingRow {
+        let l0 = self.l0;
+        let fluid: Vec<Vector<2>> =
+            (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid).map(|i| particles.position[i]).collect();
+        let (body_counts, wide_counts) = neighbour_counts(&fluid, l0);
+        let scattered = wide_counts.iter().filter(|&&c| c <= SCATTERED_MAX_NEIGHBOURS).count();
+        let bottom = self.still_level + FACE_BOTTOM * self.wave_height;
+        let body: Vec<Vector<2>> =
+            fluid.iter().zip(&body_counts).filter(|(x, c)| **c >= BODY_MIN_NEIGHBOURS && x[1] > bottom).map(|(x, _)| *x).collect();
+        let mut row = BreakingRow { time, x_b: f64::NAN, t_b: f64::NAN, x_t: f64::NAN, y_t: f64::NAN, l1: f64::NAN, scattered };
+        if body.is_empty() {
+            return row;
+        }
+        let top = body.iter().map(|x| x[1]).fold(f64::MIN, f64::max);
+        let slabs = ((top - bottom) / l0).floor() as usize + 1;
+        let mut front = vec![f64::NEG_INFINITY; slabs];
+        for x in &body {
+            let k = (((x[1] - bottom) / l0).floor() as usize).min(slabs - 1);
+            front[k] = front[k].max(x[0]);
+        }
+        if self.breaking.is_none() {
+            // Vertical: a higher slab at or ahead of a lower one.
+            let mut lowest_front = f64::INFINITY;
+            for (k, &x) in front.iter().enumerate() {
+                if !x.is_finite() {
+                    continue;
+                }
+                if k > 0 && x >= lowest_front - VERTICAL_SLACK * l0 {
+                    self.breaking = Some((x, time));
+                    break;
+                }
+                lowest_front = lowest_front.min(x);
+            }
+        }
+        if let Some((x_b, t_b)) = self.breaking {
+            row.x_b = x_b;
+            row.t_b = t_b;
+            // The most shoreward point; of several, the lowest (the end of a hanging jet).
+            let tip = body.iter().fold(body[0], |best, x| if (x[0], -x[1]) > (best[0], -best[1]) { *x } else { best });
+            row.x_t = tip[0];
+            row.y_t = tip[1];
+            let tip_slab = ((tip[1] - bottom) / l0).floor() as usize;
+            // The face under the jet: slabs below the tip's, their most shoreward point.
+            let face = front[..tip_slab.min(slabs)].iter().copied().filter(|x| x.is_finite() && *x < tip[0] - l0).fold(f64::NAN, f64::max);
+            if face.is_finite() {
+                row.l1 = tip[0] - face;
+            }
+        }
+        row
+    }
+}
+
+/// Fluid neighbours of each fluid particle within 1.5 l0 and within 2.1 l0.
+fn neighbour_counts(fluid: &[Vector<2>], l0: f64) -> (Vec<usize>, Vec<usize>) {
+    if fluid.is_empty() {
+        return (Vec::new(), Vec::new());
+    }
+    let (mut min, mut max) = (fluid[0], fluid[0]);
+    for x in fluid {
+        min = min.inf(x);
+        max = max.sup(x);
+    }
+    let space = Space::new(min.add_scalar(-l0), max.add_scalar(l0), [false; 2]);
+    let cutoff = 2.1 * l0;
+    let grid = CellGrid::build(fluid, &space, cutoff);
+    let list = NeighbourList::build(fluid, &space, &grid, cutoff);
+    let near = (0..fluid.len())
+        .map(|i| list.of(i).iter().filter(|&&j| (fluid[j] - fluid[i]).norm() < 1.5 * l0).count())
+        .collect();
+    let wide = (0..fluid.len()).map(|i| list.of(i).len()).collect();
+    (near, wide)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn particles(points: &[(f64, f64)]) -> Particles<2> {
+        let mut p = Particles::<2>::default();
+        for &(x, y) in points {
+            p.push(Vector::<2>::new(x, y), Vector::<2>::zeros(), Kind::Fluid);
+        }
+        p
+    }
+
+    /// A block of water with a face of the given shape x_face(y), on a lattice of spacing 1.
+    fn wave(face: impl Fn(f64) -> f64) -> Particles<2> {
+        let mut points = Vec::new();
+        for j in 0..12 {
+            let y = j as f64 + 0.5;
+            let mut x = 0.5;
+            while x <= face(y) {
+                points.push((x, y));
+                x += 1.0;
+            }
+        }
+        particles(&points)
+    }
+
+    #[test]
+    fn a_leaning_face_is_not_breaking_and_an_overhang_is() {
+        // Still level 2, H = 10: slabs from y = 3.
+        let mut tracker = BreakingTracker::new(2.0, 10.0, 1.0);
+        let leaning = tracker.observe(1.0, &wave(|y| 30.0 - 2.0 * y));
+        assert!(leaning.x_b.is_nan() && tracker.breaking().is_none());
+        // A plunging jet: a lip from the crest (rows y = 10.5, 11.5) reaching to x = 28.5, and
+        // its tip hanging down to y = 8.5, above a face that leans back (x = 20 − y).
+        let mut p = wave(|y| 20.0 - y);
+        for (y, from) in [(10.5, 10.5), (11.5, 9.5), (9.5, 27.5), (8.5, 27.5)] {
+            let mut x = from;
+            while x <= 28.5 {
+                p.push(Vector::<2>::new(x, y), Vector::<2>::zeros(), Kind::Fluid);
+                x += 1.0;
+            }
+        }
+        let jet = tracker.observe(2.0, &p);
+        let (x_b, t_b) = tracker.breaking().expect("breaking detected");
+        assert_eq!(t_b, 2.0);
+        assert_eq!(x_b, 28.5);
+        // The tip is the lowest of the most shoreward points.
+        assert_eq!((jet.x_t, jet.y_t), (28.5, 8.5));
+        // The face below the tip is most shoreward at the lowest slab, x = 16.5 at y = 3.5.
+        assert_eq!(jet.l1, 28.5 - 16.5);
+    }
+
+    #[test]
+    fn isolated_particles_are_counted_as_scattered() {
+        let mut tracker = BreakingTracker::new(0.0, 1.0, 1.0);
+        let mut p = wave(|_| 5.0);
+        p.push(Vector::<2>::new(40.0, 40.0), Vector::<2>::zeros(), Kind::Fluid);
+        p.push(Vector::<2>::new(50.0, 40.0), Vector::<2>::zeros(), Kind::Fluid);
+        p.push(Vector::<2>::new(51.0, 40.0), Vector::<2>::zeros(), Kind::Fluid);
+        assert_eq!(tracker.observe(0.0, &p).scattered, 3);
+    }
+}
