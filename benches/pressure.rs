@@ -1,10 +1,13 @@
 //! The pressure solve on the dam break: matrix assembly, the sparse matrix-vector product, and
 //! one CG solve from zero (cold) and from the previous step's pressure (warm), per
-//! preconditioner. The side file records unknowns, non-zeros and CG iterations.
+//! preconditioner; and, as the "before", the first version's assemble-and-solve with Jacobi
+//! ([`baseline`]). The side file records unknowns, non-zeros and CG iterations.
 
+mod baseline;
 mod common;
 
 use std::hint::black_box;
+use std::time::Instant;
 
 use cmps_core::case::Preconditioner;
 use cmps_core::neighbour::{CellGrid, NeighbourList};
@@ -69,13 +72,42 @@ fn pressure_solve(c: &mut Criterion) {
                     None => pressure.fill(0.0),
                 };
                 reset(&mut pressure);
+                let started = Instant::now();
                 let report = solver.solve_assembled(&source, &params, &mut pressure);
+                let seconds = started.elapsed().as_secs_f64();
                 assert!(report.converged, "{name} {start}: {report:?}");
                 meta.push((leak(format!("iterations_{name}_{start}")), report.iterations.to_string()));
+                meta.push((leak(format!("single_seconds_{name}_{start}")), format!("{seconds:e}")));
+                if !common::by_criterion(n) {
+                    continue;
+                }
                 group.bench_function(BenchmarkId::new(format!("solve_{start}_{name}"), n), |b| {
                     b.iter(|| {
                         reset(&mut pressure);
                         solver.solve_assembled(black_box(&source), &params, &mut pressure)
+                    })
+                });
+            }
+        }
+        // The first version: assembly and Jacobi-CG in one, every step.
+        for (start, initial) in [("cold", None), ("warm", Some(&p.pressure))] {
+            let reset = |pressure: &mut Vec<f64>| match initial {
+                Some(previous) => pressure.copy_from_slice(previous),
+                None => pressure.fill(0.0),
+            };
+            let solve = |pressure: &mut Vec<f64>| {
+                baseline::solve_v0(&stencil, &free_surface, &source, &references.laplacian, compressibility_term, case.solver.tolerance, case.solver.max_iterations, pressure)
+            };
+            reset(&mut pressure);
+            let started = Instant::now();
+            let iterations = solve(&mut pressure);
+            meta.push((leak(format!("iterations_v0_{start}")), iterations.to_string()));
+            meta.push((leak(format!("single_seconds_v0_{start}")), format!("{:e}", started.elapsed().as_secs_f64())));
+            if common::by_criterion(n) {
+                group.bench_function(BenchmarkId::new(format!("v0_assemble_and_solve_{start}_jacobi"), n), |b| {
+                    b.iter(|| {
+                        reset(&mut pressure);
+                        solve(&mut pressure)
                     })
                 });
             }

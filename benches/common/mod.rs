@@ -38,6 +38,16 @@ pub fn test_mode() -> bool {
     !std::env::args().any(|a| a == "--bench")
 }
 
+/// Above this many particles a CG solve or a time step takes seconds to tens of seconds, and
+/// criterion's ten samples would take too long: the benches time such sizes once by hand
+/// (`single_*` entries of the side file) instead.
+pub const CRITERION_MAX_PARTICLES: usize = 300_000;
+
+/// Whether size `n` is timed by criterion (else once, by hand).
+pub fn by_criterion(n: usize) -> bool {
+    n <= CRITERION_MAX_PARTICLES
+}
+
 pub fn large() -> bool {
     std::env::var("CMPS_BENCH_LARGE").is_ok_and(|v| v == "1")
 }

@@ -22,9 +22,10 @@ const FACE_BOTTOM: f64 = 0.1;
 const BODY_MIN_NEIGHBOURS: usize = 3;
 /// A scattered particle has at most this many fluid neighbours within 2.1 l0.
 const SCATTERED_MAX_NEIGHBOURS: usize = 1;
-/// The face counts as vertical when a higher slab reaches within this fraction of l0 of a lower
-/// slab's front (one particle row cannot resolve a slope finer than that).
-const VERTICAL_SLACK: f64 = 0.5;
+/// The face counts as vertical when a slab at least VERTICAL_SPAN slabs higher reaches as far
+/// shoreward as a lower one: over a single slab the particles' jitter (±l0/2) fakes overhangs on a
+/// gently sloping crest.
+const VERTICAL_SPAN: usize = 3;
 
 /// One row of DIR/breaking.csv.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -91,17 +92,17 @@ impl BreakingTracker {
             front[k] = front[k].max(x[0]);
         }
         if self.breaking.is_none() {
-            // Vertical: a higher slab at or ahead of a lower one.
-            let mut lowest_front = f64::INFINITY;
-            for (k, &x) in front.iter().enumerate() {
-                if !x.is_finite() {
+            // Vertical: a slab VERTICAL_SPAN or more above another, at or ahead of its front.
+            'search: for k in VERTICAL_SPAN..slabs {
+                if !front[k].is_finite() {
                     continue;
                 }
-                if k > 0 && x >= lowest_front - VERTICAL_SLACK * l0 {
-                    self.breaking = Some((x, time));
-                    break;
+                for lower in &front[..=k - VERTICAL_SPAN] {
+                    if lower.is_finite() && front[k] >= *lower {
+                        self.breaking = Some((front[k], time));
+                        break 'search;
+                    }
                 }
-                lowest_front = lowest_front.min(x);
             }
         }
         if let Some((x_b, t_b)) = self.breaking {

@@ -138,30 +138,41 @@ pub fn surge_front<const D: usize>(particles: &Particles<D>, floor: f64, height:
         .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
 }
 
-/// Free-surface height at a wave gauge at `x`: the highest fluid particle less than one spacing
-/// from the gauge line (so at least one particle column is always in reach), plus half a spacing (particle centres sit l0/2 below the surface they
-/// represent). Particles with fewer than `min_neighbours` fluid particles within 1.5 l0 are
-/// splashes, not the surface, and are skipped. None if no particle is there.
-pub fn surface_height<const D: usize>(particles: &Particles<D>, x: f64, l0: f64) -> Option<f64> {
-    let column: Vec<usize> = (0..particles.len())
-        .filter(|&i| particles.kind[i] == Kind::Fluid && (particles.position[i][0] - x).abs() < l0)
+/// Free-surface height at a wave gauge at `x` (2D): the window |x' − x| < GAUGE_BINS·l0/2 is cut
+/// into bins one spacing wide; the surface in a bin is its highest water particle plus l0/2
+/// (particle centres sit half a spacing below the surface they stand for), and the gauge reads
+/// the mean over the bins. Averaging bins takes out most of the ±l0/2 jitter of a single column,
+/// and taking the top (not the water area per length) keeps the dilated particles of a crest
+/// from reading low. Spray (a particle with fewer than GAUGE_MIN_NEIGHBOURS water neighbours
+/// within 1.5 l0) is not water. NaN if the window holds no water.
+pub fn surface_height<const D: usize>(particles: &Particles<D>, x: f64, l0: f64) -> f64 {
+    let half_width = 0.5 * GAUGE_BINS as f64 * l0;
+    let near: Vec<Vector<D>> = (0..particles.len())
+        .filter(|&i| particles.kind[i] == Kind::Fluid && (particles.position[i][0] - x).abs() < half_width + 1.5 * l0)
+        .map(|i| particles.position[i])
         .collect();
-    let near: Vec<usize> = (0..particles.len())
-        .filter(|&i| particles.kind[i] == Kind::Fluid && (particles.position[i][0] - x).abs() <= 2.0 * l0)
-        .collect();
-    column
-        .into_iter()
-        .filter(|&i| {
-            near.iter().filter(|&&j| j != i && (particles.position[j] - particles.position[i]).norm() < 1.5 * l0).count()
-                >= GAUGE_MIN_NEIGHBOURS
-        })
-        .map(|i| particles.position[i][D - 1] + 0.5 * l0)
-        .fold(None, |m: Option<f64>, y| Some(m.map_or(y, |m| m.max(y))))
+    let mut top = [f64::NEG_INFINITY; GAUGE_BINS];
+    for p in &near {
+        let offset = p[0] - (x - half_width);
+        if !(0.0..2.0 * half_width).contains(&offset) {
+            continue;
+        }
+        let neighbours = near.iter().filter(|q| (*q - p).norm() < 1.5 * l0).count() - 1;
+        if neighbours >= GAUGE_MIN_NEIGHBOURS {
+            let bin = ((offset / l0) as usize).min(GAUGE_BINS - 1);
+            top[bin] = top[bin].max(p[D - 1] + 0.5 * l0);
+        }
+    }
+    let filled: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
+    if filled.is_empty() { f64::NAN } else { filled.iter().sum::<f64>() / filled.len() as f64 }
 }
 
-/// A particle of the water surface has at least this many fluid neighbours within 1.5 l0 (on a
-/// flat surface: 2 beside it, 3 below); an isolated splash has fewer.
-const GAUGE_MIN_NEIGHBOURS: usize = 3;
+/// Bins of a gauge's window: six spacings, short against a wave (a solitary wave's width ≈ 2/k
+/// is tens of spacings) and enough bins to average the jitter.
+const GAUGE_BINS: usize = 6;
+/// A particle of the water surface has at least this many water neighbours within 1.5 l0 (a
+/// flat surface gives 2 beside and 3 below); spray has fewer.
+const GAUGE_MIN_NEIGHBOURS: usize = 2;
 
 /// Sum of mᵢ|uᵢ| over fluid particles: the scale of the momentum-conservation checks.
 pub fn momentum_scale<const D: usize>(particles: &Particles<D>, mass: f64) -> (f64, f64) {

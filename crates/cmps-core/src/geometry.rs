@@ -35,7 +35,10 @@ pub fn build<const D: usize>(case: &Case) -> Built<D> {
     let mut boundary: Vec<BoundaryPoint<D>> = Vec::new();
     for (index, wall) in case.wall.iter().enumerate() {
         let u = wall.velocity.as_deref().map(vector::<D>).unwrap_or_else(Vector::<D>::zeros);
-        let seam = wall.polyline.as_ref().map_or([false; 2], |p| [0, p.len() - 1].map(|v| on_periodic_face(case, &p[v])));
+        let seam = wall.polyline.as_ref().map_or([false; 2], |p| {
+            let last = p.len() - 1;
+            [seam_at(case, &p[0], &p[1]), seam_at(case, &p[last], &p[last - 1])]
+        });
         boundary.extend(wall_particles::<D>(wall, l0, seam).into_iter().map(|(x, kind)| (x, kind, u, index)));
     }
     // Wall layers before dummy layers, so that a duplicate keeps the wall particle.
@@ -68,12 +71,14 @@ pub fn build<const D: usize>(case: &Case) -> Built<D> {
     Built { particles, wall_of }
 }
 
-/// Whether a point lies on a face of the domain box across which the box is periodic.
-fn on_periodic_face(case: &Case, point: &[f64]) -> bool {
+/// Whether the open end `end` of a polyline, whose segment leads to `next`, is a periodic seam:
+/// it lies on a face of the domain across which the box is periodic, and the segment leaves
+/// that face (a wall running along the face is not a seam).
+fn seam_at(case: &Case, end: &[f64], next: &[f64]) -> bool {
     let slack = LATTICE_SLACK * case.particles.spacing;
     let d = &case.domain;
-    d.periodic.iter().map(|axis| axis.index()).filter(|&k| k < point.len()).any(|k| {
-        (point[k] - d.min[k]).abs() < slack || (point[k] - d.max[k]).abs() < slack
+    d.periodic.iter().map(|axis| axis.index()).filter(|&k| k < end.len()).any(|k| {
+        ((end[k] - d.min[k]).abs() < slack || (end[k] - d.max[k]).abs() < slack) && (next[k] - end[k]).abs() > slack
     })
 }
 
@@ -220,7 +225,10 @@ fn polyline_layer(vertices: &[Vector2<f64>], side: Side, offset: f64, l0: f64, s
             }
             points.extend(from_seam(b, -t, if first { length + slack } else { length - slack }));
         } else if segments == 1 {
-            points.extend((0..=steps).map(|m| a + t * (m as f64 * l0)));
+            // Both ends open: one particle at the centre of each l0-long piece, so a wall from a
+            // multiple of l0 down to the bed (a paddle) stops l0/2 above it, in line with the
+            // fluid rows, and slides over the bed's particles.
+            points.extend(from_seam(a, t, length + slack));
         } else if s == 0 {
             // From the first corner back towards the open end; the corner itself comes next.
             points.extend((1..=steps).map(|m| b - t * (m as f64 * l0)));

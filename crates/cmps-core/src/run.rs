@@ -130,8 +130,7 @@ impl AnySimulation {
         })
     }
 
-    /// Free-surface heights at the case's gauges ([`crate::diagnostics::surface_height`]); NaN
-    /// where no water is.
+    /// Free-surface heights at the case's gauges ([`crate::diagnostics::surface_height`]).
     pub fn gauge_heights(&self) -> Vec<f64> {
         let case = self.case();
         let l0 = case.particles.spacing;
@@ -139,7 +138,7 @@ impl AnySimulation {
             .output
             .gauges
             .iter()
-            .map(|&x| crate::diagnostics::surface_height(&s.particles, x, l0).unwrap_or(f64::NAN))
+            .map(|&x| crate::diagnostics::surface_height(&s.particles, x, l0))
             .collect())
     }
 
@@ -171,7 +170,7 @@ pub struct Run {
     dir: PathBuf,
     frames: ParticleFile,
     diagnostics: DiagnosticsCsv,
-    /// DIR/gauges.csv: time and the surface height at each gauge, every step.
+    /// DIR/gauges.csv: time and the free-surface height at each gauge, every step.
     gauges: Option<DiagnosticsCsv>,
     /// DIR/breaking.csv, for 2D cases with a wavemaker: written with every frame.
     breaking: Option<(BreakingTracker, DiagnosticsCsv)>,
@@ -198,7 +197,7 @@ impl Run {
         let mut diagnostics = DiagnosticsCsv::create(&dir.join("diagnostics.csv"), &columns, &Diagnostics::INTEGER_COLUMNS)?;
         let mut gauges = None;
         if !case.output.gauges.is_empty() {
-            let names: Vec<String> = case.output.gauges.iter().map(|x| format!("x={x}")).collect();
+            let names: Vec<String> = case.output.gauges.iter().map(|x| format!("surface_at_x={x}")).collect();
             let columns: Vec<&str> = std::iter::once("time").chain(names.iter().map(String::as_str)).collect();
             let mut file = DiagnosticsCsv::create(&dir.join("gauges.csv"), &columns, &[])?;
             file.write_row(&gauge_row(&simulation))?;

@@ -156,7 +156,7 @@ pub(super) fn too_large(estimate: &SizeEstimate, available: f64, source: &str) -
     let grid = estimate.cells * BYTES_PER_CELL;
     let fluid = estimate.fluid * estimate.bytes_per_particle;
     let (wall_index, wall) = estimate.largest_wall.map_or((0, 0.0), |(i, n)| (i, n * estimate.bytes_per_particle));
-    let key = if grid >= fluid.max(wall) || !(fluid.is_finite() || wall.is_finite()) && grid.is_infinite() {
+    let key = if grid >= fluid.max(wall) {
         "domain".to_string()
     } else if wall > fluid {
         format!("wall[{wall_index}]")

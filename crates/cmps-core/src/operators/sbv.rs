@@ -350,17 +350,18 @@ mod tests {
     /// The printed constant 1/n0 scales the consistent operator by n0_sbv/n0, well below 1.
     #[test]
     fn paper_normalisation_under_estimates_shear_viscosity() {
+        /// The ratios are quoted to four digits in the module documentation.
+        const QUOTED: f64 = 5e-5;
         for (r_e, expected) in [(2.1, 0.8223), (3.1, 0.7523), (4.0, 0.6900)] {
             let reference = LatticeReference::on_lattice::<2>(L0, r_e * L0);
             let paper = StrainBased::new::<2>(L0, &reference, StrainBasedNormalisation::Paper);
             let consistent = StrainBased::new::<2>(L0, &reference, StrainBasedNormalisation::Consistent);
             let ratio = consistent.n / paper.n;
-            // Four digits, as quoted in the module documentation.
-            assert!((ratio - expected).abs() < 5e-5, "r_e = {r_e} l0: paper/consistent = {ratio:.5}, documented {expected}");
+            assert!((ratio - expected).abs() < QUOTED, "r_e = {r_e} l0: paper/consistent = {ratio:.5}, documented {expected}");
         }
         let reference = LatticeReference::on_lattice::<3>(L0, R_E);
         let ratio = n0_sbv::<3>(L0, R_E) / reference.n0;
-        assert!((ratio - 0.6481).abs() < 5e-5, "3D r_e = 3.1 l0: paper/consistent = {ratio:.5}, documented 0.6481");
+        assert!((ratio - 0.6481).abs() < QUOTED, "3D r_e = 3.1 l0: paper/consistent = {ratio:.5}, documented 0.6481");
     }
 
     /// Lattice shear γ up to which no neighbour crosses r_e = 3.1 l0 (the first crossing is at

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# The solitary plunging breaker of section 6 with MPS, CMPS and CMPS-SBV: runs the case three
+# times, plots the jet-tip trajectory and jet length (Figs. 5 and 6) and draws a snapshot
+# montage at matched times (Figs. 3 and 4).
+# Usage: bash scripts/breaker.sh [CASE] [OUT_DIR] [extra cmps run options, e.g. --set particles.spacing=0.015]
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+. "$root/scripts/setup.sh"
+cd "$root"
+case="${1:-cases/solitary_plunging_040.toml}"
+out="${2:-out/breaker}"
+shift $(( $# > 2 ? 2 : $# ))
+cargo build --release -q -p cmps-cli
+bin="$(cargo metadata --format-version 1 --no-deps | python -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')/release/cmps"
+"$bin" run "$case" --out "$out/mps" --set method.pressure_gradient=mps "$@"
+"$bin" run "$case" --out "$out/cmps" --set method.pressure_gradient=cmps "$@"
+"$bin" run "$case" --out "$out/cmps-sbv" --set method.pressure_gradient=cmps --set method.viscosity=strain-based "$@"
+python scripts/plot_breaking.py -o "$out/jet.png" MPS="$out/mps" CMPS="$out/cmps" CMPS-SBV="$out/cmps-sbv"
+"$bin" render --grid "$out/mps,$out/cmps,$out/cmps-sbv" --labels MPS,CMPS,CMPS-SBV \
+  --times "${BREAKER_TIMES:-3.8,4.2,4.6,5.0}" --color speed --window "${BREAKER_WINDOW:-4.5,8.5,0.0,0.7}" -o "$out/montage.png"

@@ -1,0 +1,56 @@
+#!/usr/bin/env python3
+"""Plot the plunging-jet tip trajectory (x_t - x_b against y_t, the paper's Fig. 5) and the jet
+length L1(t) (Fig. 6) of several runs from their breaking.csv files, and print the breaking
+point, time and scattered-particle counts.
+
+Usage: python scripts/plot_breaking.py -o FIG.png LABEL=DIR [LABEL=DIR ...]
+"""
+
+import argparse
+import csv
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def read(directory):
+    with open(Path(directory) / "breaking.csv") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", help="LABEL=DIR, DIR holding breaking.csv")
+    parser.add_argument("-o", "--output", required=True)
+    args = parser.parse_args()
+    fig, (ax_tip, ax_l1) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for run in args.runs:
+        label, _, directory = run.partition("=")
+        rows = read(directory)
+        broken = [r for r in rows if not math.isnan(r["x_b"])]
+        scattered = max(r["scattered"] for r in rows)
+        if not broken:
+            print(f"{label}: no breaking detected; max scattered particles {scattered:.0f}")
+            continue
+        x_b, t_b = broken[0]["x_b"], broken[0]["t_b"]
+        jet = [r for r in broken if not math.isnan(r["L1"])]
+        print(f"{label}: breaking at x_b = {x_b:.3f} m, t_b = {t_b:.3f} s; {len(jet)} frames with a jet; "
+              f"max scattered particles {scattered:.0f}")
+        ax_tip.plot([r["x_t"] - x_b for r in broken], [r["y_t"] for r in broken], "o-", ms=3, label=label)
+        ax_l1.plot([r["time"] - t_b for r in jet], [r["L1"] for r in jet], "o-", ms=3, label=label)
+    ax_tip.set(xlabel="x_t - x_b [m]", ylabel="y_t [m]", title="plunging jet tip (Fig. 5)")
+    ax_l1.set(xlabel="t - t_b [s]", ylabel="L1 [m]", title="plunging jet length (Fig. 6)")
+    for ax in (ax_tip, ax_l1):
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(args.output, dpi=120)
+    print(f"wrote {args.output}")
+
+
+if __name__ == "__main__":
+    main()
