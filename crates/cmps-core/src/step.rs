@@ -183,7 +183,10 @@ impl<const D: usize> Simulation<D> {
     /// The next time step: Courant, diffusion and `dt_max` limits, clipped to end at `time.end`.
     fn time_step(&self) -> Result<f64> {
         let t = &self.case.time;
-        let (max_speed, particle) = diagnostics::max_speed(&self.particles);
+        // Every particle that moves counts, walls too (a wavemaker must not jump a spacing).
+        let (max_speed, particle) = (0..self.particles.len())
+            .map(|i| (self.particles.velocity[i].norm(), i))
+            .fold((0.0, 0), |best, s| if s.0 > best.0 { s } else { best });
         let mut dt = t.dt_max;
         if max_speed > 0.0 {
             dt = dt.min(t.courant * self.l0 / max_speed);

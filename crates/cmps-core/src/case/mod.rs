@@ -202,6 +202,10 @@ impl Validator {
                 self.problem(format!("domain.periodic[{n}]"), format!("axis {axis:?} does not exist in {d}D"));
             } else if domain_ok && l0 > 0.0 {
                 let period = case.domain.max[k] - case.domain.min[k];
+                let cells = period / l0;
+                if (cells - cells.round()).abs() > 1e-6 * cells {
+                    self.problem("domain.periodic", format!("the period along {axis:?} ({period} m) must be a whole number of spacings ({cells:.4} × {l0} m): the lattice must close on itself"));
+                }
                 if period < 2.0 * case.largest_radius() {
                     self.problem("domain.periodic", format!("the period along {axis:?} ({period} m) must be at least twice the largest radius ({} m)", case.largest_radius()));
                 }
