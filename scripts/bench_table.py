@@ -183,7 +183,7 @@ def main():
                 cells += [fmt_time(t), f"{t / particles * 1e6:.2f}" if t else "—", f"{particles / t:.3e}" if t else "—"]
             cells += [f"{t1 / t2:.2f}×" if t1 and t2 else "—", m["cg_iterations_per_step"]]
             rows.append(cells)
-    print("\n(*: timed once by the bench, not by criterion: sizes above 3·10⁵ particles)")
+    print("\n(*: timed once by the bench, not by criterion: sizes above 1.5·10⁵ particles)")
     table("One time step of the dam break (IC(0))",
           ["method", "particles", "fluid", "1 thread", "µs/particle", "particle-steps/s", "2 threads", "µs/particle", "particle-steps/s",
            "speed-up", "CG it/step"], rows)

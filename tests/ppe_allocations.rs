@@ -38,6 +38,9 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Rounds measured after the warm-up; the fewest allocations of them must be zero.
+const STEADY_ROUNDS: usize = 3;
+
 fn allocations_in(f: impl FnOnce()) -> usize {
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     f();
@@ -79,7 +82,9 @@ fn pressure_solve_and_neighbour_search_reuse_their_storage() {
                     assert!(report.converged, "{report:?}");
                 };
                 round(); // grows the buffers
-                let count = allocations_in(&mut round);
+                // A worker thread of a fresh pool may allocate its thread-local state the first
+                // time it steals work, in any round: the steady state is the fewest of a few.
+                let count = (0..STEADY_ROUNDS).map(|_| allocations_in(&mut round)).min().unwrap_or(0);
                 assert_eq!(count, 0, "{threads} thread(s), {preconditioner:?}: {count} allocations in a repeated neighbour search and solve");
             }
         });

@@ -41,7 +41,7 @@ pub fn test_mode() -> bool {
 /// Above this many particles a CG solve or a time step takes seconds to tens of seconds, and
 /// criterion's ten samples would take too long: the benches time such sizes once by hand
 /// (`single_*` entries of the side file) instead.
-pub const CRITERION_MAX_PARTICLES: usize = 300_000;
+pub const CRITERION_MAX_PARTICLES: usize = 150_000;
 
 /// Whether size `n` is timed by criterion (else once, by hand).
 pub fn by_criterion(n: usize) -> bool {

@@ -51,10 +51,7 @@ impl Case {
         let fluid: f64 = self.fluid.region.iter().map(|r| region_particles(r, d, l0)).sum();
         let per_wall: Vec<f64> = self.wall.iter().map(|w| wall_particles(w, d, l0)).collect();
         let particles = fluid + per_wall.iter().sum::<f64>();
-        let largest_wall = per_wall.iter().copied().enumerate().fold(None, |best: Option<(usize, f64)>, (i, n)| match best {
-            Some((_, m)) if !(n > m) => best,
-            _ => Some((i, n)),
-        });
+        let largest_wall = per_wall.iter().copied().enumerate().max_by(|a, b| a.1.total_cmp(&b.1));
         let radius = self.largest_radius() / l0;
         let neighbours = if d == 3 { 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3) } else { std::f64::consts::PI * radius * radius };
         let df = d as f64;
