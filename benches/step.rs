@@ -12,9 +12,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 /// Steps before timing starts: past the cold first solves, the column collapsing.
 const WARM_UP_STEPS: usize = 5;
 /// Steps timed from one state before the bench starts again from a fresh warmed-up one: every
-/// timed step is one of steps 6–15 of the collapse (t ≤ 15 ms at Δt = 1 ms), whatever the
-/// number of iterations criterion asks for. (Further on, CMPS at these spacings blows up
-/// near t = 19 ms, with Jacobi as with IC(0): a timed runaway would measure nothing useful.)
+/// timed step is one of steps 6–15 of the collapse, whatever the number of iterations
+/// criterion asks for, so MPS and CMPS and both thread counts time the same stretch of flow.
 const STEPS_PER_STATE: usize = 10;
 const THREADS: [usize; 2] = [1, 2];
 /// Steps timed by hand per thread count above [`common::CRITERION_MAX_PARTICLES`].

@@ -24,3 +24,6 @@ echo "== Python bindings =="
 python -m pip install --quiet ./crates/cmps-py
 python -c "import cmps; print('cmps', cmps.__version__)"
 python -m pytest -q tests/python
+
+echo "== Side-by-side benchmark against SPlisHSPlasH, tiny size (runs, not timed) =="
+python benches/compare/compare.py --tiny

@@ -21,6 +21,10 @@ const WALL_LAYERS_LENGTH: f64 = (0.5 + 0.584 + 0.5) * 4.0;
 /// bench once, without `--bench`): small, so the test suite only checks that the benches work.
 const TEST_MODE_SIZE: usize = 2_000;
 
+/// Spacing and largest time step of cases/dam_break_2d.toml [m, s].
+const CASE_SPACING: f64 = 0.004;
+const CASE_DT_MAX: f64 = 1.0e-3;
+
 /// Particle counts of the default run; `CMPS_BENCH_LARGE=1` adds 10⁶ (and 3·10⁵ before it).
 pub fn sizes() -> Vec<usize> {
     if test_mode() {
@@ -74,8 +78,12 @@ pub fn spacing_for(n: usize) -> f64 {
 pub fn dam_break(n: usize, method: &str, preconditioner: &str) -> Case {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("cases/dam_break_2d.toml");
     let text = std::fs::read_to_string(&path).expect("cases/dam_break_2d.toml");
+    let l0 = spacing_for(n);
     let overrides = [
-        ("particles.spacing".to_string(), format!("{:e}", spacing_for(n))),
+        ("particles.spacing".to_string(), format!("{l0:e}")),
+        // Δt_max in the case file's ratio to l0 (1 ms at 4 mm): with 1 ms at l0 ≤ 2.4 mm CMPS
+        // blows up within 20 steps (at 0.7 mm within 5), with any preconditioner.
+        ("time.dt_max".to_string(), format!("{:e}", CASE_DT_MAX * l0 / CASE_SPACING)),
         ("time.end".to_string(), "100.0".to_string()),
         ("method.pressure_gradient".to_string(), format!("\"{method}\"")),
         ("solver.preconditioner".to_string(), format!("\"{preconditioner}\"")),

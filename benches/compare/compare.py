@@ -5,7 +5,7 @@ DamBreakModel_2D.json) against cmps (MPS and CMPS) on a dam break of the same ge
 spacing 0.01 m), 1 s simulated — on one thread and on two. Prints wall time of the time loop,
 steps, particle-steps per second, and the ratios cmps / SPlisHSPlasH.
 
-    python benches/compare/compare.py            # the full race (≈ 15 min on two cores)
+    python benches/compare/compare.py            # the full race (≈ 1 h on two cores)
     python benches/compare/compare.py --tiny     # coarse and short: what CI runs
 
 SPlisHSPlasH comes from PyPI (`pysplishsplash`, installed on first use into
@@ -146,7 +146,10 @@ def sph_python():
 
 
 def run_sph(python, env, radius, end, threads):
+    # Passive waiting: OpenMP's default spinning collapses when the cores are shared (seen here:
+    # 10× slower on two threads while other builds ran); cmps's rayon pool sleeps likewise.
     env = dict(env, OMP_NUM_THREADS=str(threads))
+    env.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     started = time.perf_counter()
     out = subprocess.run([str(python), str(HERE / "splishsplash_run.py"), "--radius", str(radius), "--end", str(end)],
                          env=env, check=True, capture_output=True, text=True).stdout

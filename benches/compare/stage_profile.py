@@ -28,10 +28,10 @@ STAGES = [
     ("PPE: Jacobi", ["Jacobi as faer", "Jacobi>::apply", "precond::Jacobi"]),
     ("PPE: SpMV", ["PpeMatrix::multiply"]),
     ("PPE: assembly", ["PressureSolver::assemble", "PpeMatrix::fill_columns", "regularise_closed_clusters"]),
-    ("PPE: CG vector kernels (faer)", ["conjugate_gradient", "faer::"]),
+    ("PPE: CG vector kernels (faer)", ["conjugate_gradient", "faer::", "pulp::", "gemm"]),
     ("PPE: other", ["PressureSolver::solve"]),
     ("neighbour lists", ["NeighbourList::rebuild", "fill_segments"]),
-    ("cell grid", ["CellGrid<", "CellGrid::rebuild"]),
+    ("cell grid", [("CellGrid", "::rebuild"), ("CellGrid", "::build")]),
     ("number density", ["operators::number_density"]),
     ("viscosity", ["Laplacian as", "StrainBased as", "Viscosity<"]),
     ("pressure gradient", ["Mps as", "Cmps as", "PressureGradient<"]),
@@ -42,15 +42,23 @@ STAGES = [
     ("diagnostics", ["diagnostics::", "Simulation<_>::measure", "::measure"]),
     ("output", ["output::", "hdf5", "H5"]),
     ("step (other)", ["Simulation<_>::step", "step::Simulation"]),
-    ("rayon (waiting)", ["rayon_core::"]),
 ]
+# Only when no stage is on the stack: a rayon worker waiting for work.
+WAITING = ("rayon (waiting)", ["rayon_core::"])
+
+
+def matches(frame, pattern):
+    """A string pattern is a substring; a tuple, substrings that must all be present."""
+    return all(p in frame for p in pattern) if isinstance(pattern, tuple) else pattern in frame
 
 
 def stage_of(stack):
     for frame in stack:  # innermost first
         for stage, patterns in STAGES:
-            if any(p in frame for p in patterns):
+            if any(matches(frame, p) for p in patterns):
                 return stage
+    if any(matches(frame, p) for frame in stack for p in WAITING[1]):
+        return WAITING[0]
     return "other"
 
 
