@@ -39,6 +39,8 @@ struct Scratch<const D: usize> {
     grad_p: Vec<Vector<D>>,
     velocity_change: Vec<Vector<D>>,
     keep: Vec<bool>,
+    /// The pressure field with dummy pressures extrapolated; swapped with the particles'.
+    pressure_with_dummies: Vec<f64>,
 }
 
 /// A running simulation: the particles, the method, and the clock.
@@ -281,7 +283,9 @@ impl<const D: usize> Simulation<D> {
         if m.clamp_negative_pressure {
             p.pressure.iter_mut().for_each(|x| *x = x.max(0.0));
         }
-        operators::extrapolate_dummy_pressure(&stencil, self.density, &self.gravity, &mut p.pressure);
+        s.pressure_with_dummies.resize(n, 0.0);
+        operators::extrapolate_dummy_pressure(&stencil, self.density, &self.gravity, &p.pressure, &mut s.pressure_with_dummies);
+        std::mem::swap(&mut p.pressure, &mut s.pressure_with_dummies);
         // 9. Pressure gradient at r* with p̂ (eq 7): MPS eq 6 or CMPS eq 25.
         s.p_hat.resize(n, 0.0);
         s.grad_p.resize(n, Vector::<D>::zeros());

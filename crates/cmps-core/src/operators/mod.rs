@@ -96,31 +96,30 @@ pub fn number_density<const D: usize>(stencil: &Stencil<'_, D>, r_e: f64, out: &
 /// p_d = max(0, p_w + ρ g·(r_d − r_w)), the hydrostatic wall extrapolation of Adami, Hu & Adams
 /// (2012, J. Comput. Phys. 231, 7057, eq 27 without wall acceleration). Operators that count
 /// dummy particles (CMPS) then see a complete neighbourhood at walls; those that do not (MPS)
-/// are unaffected. Dummy particles with no wall particle in reach get p = 0.
+/// are unaffected. Dummy particles with no wall particle in reach get p = 0. Writes the whole
+/// field into `out` (other particles keep their pressure), so the step can swap buffers rather
+/// than allocate.
 pub fn extrapolate_dummy_pressure<const D: usize>(
     stencil: &Stencil<'_, D>,
     density: f64,
     gravity: &Vector<D>,
-    pressure: &mut [f64],
+    pressure: &[f64],
+    out: &mut [f64],
 ) {
-    let extrapolated: Vec<(usize, f64)> = (0..stencil.len())
-        .into_par_iter()
-        .filter(|&d| stencil.kind[d] == Kind::Dummy)
-        .map(|d| {
-            let nearest = stencil
-                .neighbours
-                .of(d)
-                .iter()
-                .filter(|&&j| stencil.kind[j] == Kind::Wall)
-                .map(|&j| (stencil.r_ij(j, d), j))
-                .min_by(|a, b| a.0.norm_squared().total_cmp(&b.0.norm_squared()));
-            let p = nearest.map_or(0.0, |(r_wd, j)| (pressure[j] + density * gravity.dot(&r_wd)).max(0.0));
-            (d, p)
-        })
-        .collect();
-    for (d, p) in extrapolated {
-        pressure[d] = p;
-    }
+    out.par_iter_mut().enumerate().for_each(|(d, p)| {
+        if stencil.kind[d] != Kind::Dummy {
+            *p = pressure[d];
+            return;
+        }
+        let nearest = stencil
+            .neighbours
+            .of(d)
+            .iter()
+            .filter(|&&j| stencil.kind[j] == Kind::Wall)
+            .map(|&j| (stencil.r_ij(j, d), j))
+            .min_by(|a, b| a.0.norm_squared().total_cmp(&b.0.norm_squared()));
+        *p = nearest.map_or(0.0, |(r_wd, j)| (pressure[j] + density * gravity.dot(&r_wd)).max(0.0));
+    });
 }
 
 /// p̂ᵢ = min(pᵢ, pⱼ) over the non-dummy neighbours within r_e (eq 7).
