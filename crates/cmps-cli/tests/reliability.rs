@@ -41,8 +41,14 @@ fn cmps_run(out: &Path, extra: &[&str]) -> Command {
 }
 
 /// As [`cmps_run`], with the log lines.
+///
+/// HDF5 opens files without close-on-exec, so a `cmps` child spawned by a parallel test while
+/// this process reads a file inherits that file's lock and keeps it for its whole run; another
+/// child appending to the file would then fail to lock it. The children therefore skip HDF5's
+/// advisory locking (each test writes only into its own directory).
 fn cmps_run_logged(out: &Path, extra: &[&str]) -> Command {
     let mut command = Command::new(env!("CARGO_BIN_EXE_cmps"));
+    command.env("HDF5_USE_FILE_LOCKING", "FALSE");
     command.arg("run").arg(workspace().join("cases/dam_break_2d.toml")).arg("--out").arg(out).args(CASE_ARGS).args(extra);
     if !extra.contains(&"--end") {
         command.args(["--end", END]);

@@ -8,8 +8,14 @@ use std::sync::OnceLock;
 
 use cmps_core::output::{FrameData, read_frame, read_times};
 
+/// HDF5 opens files without close-on-exec, so a `cmps` child spawned by a parallel test while
+/// this process reads a file inherits that file's lock and keeps it for its whole run; another
+/// child appending to the file would then fail to lock it. The children therefore skip HDF5's
+/// advisory locking (each test writes only into its own directory).
 fn cmps() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_cmps"))
+    let mut command = Command::new(env!("CARGO_BIN_EXE_cmps"));
+    command.env("HDF5_USE_FILE_LOCKING", "FALSE");
+    command
 }
 
 fn workspace() -> PathBuf {

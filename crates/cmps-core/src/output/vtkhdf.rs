@@ -118,7 +118,12 @@ impl ParticleFile {
     /// Opens a file written by [`ParticleFile`] to append frames after the ones it holds (for a
     /// resumed run). The file must exist. Data of a frame whose write was cut short is discarded.
     pub fn open_append(path: &Path) -> OutputResult<Self> {
-        let file = File::open_rw(path).context(path, "opening the file for appending")?;
+        // HDF5 locks a file while any process has it open; say who usually holds it.
+        let file = File::open_rw(path).context(
+            path,
+            "opening the file for appending (if the file is locked, close the program that \
+             has it open, such as ParaView or an h5py session, and resume again)",
+        )?;
         let layout = Layout::open(path, &file)?;
         let frames = layout.frame_count(path)?;
         let extent = layout.extent(path, frames)?;
