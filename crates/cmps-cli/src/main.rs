@@ -54,6 +54,11 @@ enum Command {
     },
     /// Draw one frame of a run (or a montage of several runs and times) as a PNG.
     Render(render::RenderArgs),
+    /// Measure DIR/breaking.csv again from the run's frames, with this build's definitions.
+    Breaking {
+        /// Output directory of `cmps run` (DIR/particles.vtkhdf, DIR/case.toml).
+        dir: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -62,6 +67,7 @@ fn main() -> ExitCode {
         Command::Run { case, out, end, overrides, quiet, resume } => run(&case, out, end, &overrides, quiet, resume),
         Command::Check { case, overrides } => check(&case, &overrides),
         Command::Render(args) => render::render(&args).map_err(Failure::from),
+        Command::Breaking { dir } => breaking(&dir),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -164,6 +170,12 @@ impl Source<'_> {
             }
         }
     }
+}
+
+fn breaking(dir: &Path) -> Result<(), Failure> {
+    let rows = cmps_core::run::remeasure_breaking(dir)?;
+    println!("{}: {rows} frames measured", dir.join("breaking.csv").display());
+    Ok(())
 }
 
 fn check(path: &Path, overrides: &[String]) -> Result<(), Failure> {

@@ -118,3 +118,36 @@ fn check_accepts_every_shipped_case() {
         }
     }
 }
+
+#[test]
+fn breaking_remeasures_a_runs_frames_to_the_rows_written_during_the_run() {
+    // The solitary wave at a coarse spacing for a few frames: the tracker replayed on the frames
+    // must give the rows the run wrote, bit for bit (same definitions, same particles).
+    let out = temp_dir("breaking");
+    let status = cmps()
+        .arg("run")
+        .arg(workspace().join("cases/solitary_flat_bed.toml"))
+        .args(["--out", out.to_str().unwrap(), "--end", "0.3", "--set", "particles.spacing=0.025", "--quiet"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let during = std::fs::read(out.join("breaking.csv")).unwrap();
+    let remeasured = cmps().arg("breaking").arg(&out).output().unwrap();
+    assert!(remeasured.status.success(), "{}", String::from_utf8_lossy(&remeasured.stderr));
+    assert!(String::from_utf8_lossy(&remeasured.stdout).contains("7 frames measured"));
+    assert_eq!(std::fs::read(out.join("breaking.csv")).unwrap(), during);
+    assert!(!out.join("breaking.csv.partial").exists());
+    // A run without a wavemaker has no wave to measure: bad input, and no file is left.
+    let dam = temp_dir("breaking-dam");
+    let status = cmps()
+        .arg("run")
+        .arg(workspace().join("cases/dam_break_2d.toml"))
+        .args(["--out", dam.to_str().unwrap(), "--end", "0.01", "--set", "particles.spacing=0.01", "--quiet"])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let refused = cmps().arg("breaking").arg(&dam).output().unwrap();
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("no wavemaker") && !dam.join("breaking.csv").exists(), "{stderr}");
+}

@@ -8,15 +8,21 @@
 //! breaking, x_front falls with height (the face leans forward less than vertical); the face is
 //! vertical when some slab lies at or ahead of a lower slab. After breaking, the jet tip is the
 //! most shoreward particle above the still-water level, and the face under the jet is the set of
-//! slabs below the tip: its most shoreward point is where it is vertical.
+//! slabs below the tip: its most shoreward point is where it is vertical. The jet has impinged
+//! when, after breaking, its tip first comes down into the lowest slab (onto the water ahead);
+//! the paper's Fig. 5 trajectory ends there.
 
 use crate::neighbour::{CellGrid, NeighbourList};
 use crate::particles::{Kind, Particles, Vector};
 use crate::space::Space;
 
 /// Slabs start this fraction of H above the still-water level (below it lies the still water
-/// ahead of the wave, whose shoreline is no part of the face).
+/// ahead of the wave, whose shoreline is no part of the face) ...
 const FACE_BOTTOM: f64 = 0.1;
+/// ... and at least this many spacings above it: the still water's surface particles sit l0/2
+/// below h0 and jitter by about l0, so at coarse spacings 0.1 H does not clear them (at
+/// l0 = H/8 they were taken for the jet tip, far ahead of the wave).
+const FACE_BOTTOM_SPACINGS: f64 = 2.0;
 /// A particle of the water body has at least this many fluid neighbours within 1.5 l0; fewer,
 /// and it is spray, left out of the face and the jet (but counted as scattered if it has ≤ 1).
 const BODY_MIN_NEIGHBOURS: usize = 3;
@@ -39,14 +45,16 @@ pub struct BreakingRow {
     pub y_t: f64,
     /// Plunging jet length (NaN when there is no jet above a face).
     pub l1: f64,
+    /// When the jet tip first came down onto the water ahead (NaN before).
+    pub t_impact: f64,
     pub scattered: usize,
 }
 
 impl BreakingRow {
-    pub const COLUMNS: [&'static str; 7] = ["time", "x_b", "t_b", "x_t", "y_t", "L1", "scattered"];
+    pub const COLUMNS: [&'static str; 8] = ["time", "x_b", "t_b", "x_t", "y_t", "L1", "t_impact", "scattered"];
 
     pub fn values(&self) -> Vec<f64> {
-        vec![self.time, self.x_b, self.t_b, self.x_t, self.y_t, self.l1, self.scattered as f64]
+        vec![self.time, self.x_b, self.t_b, self.x_t, self.y_t, self.l1, self.t_impact, self.scattered as f64]
     }
 }
 
@@ -57,12 +65,13 @@ pub struct BreakingTracker {
     wave_height: f64,
     l0: f64,
     breaking: Option<(f64, f64)>,
+    impact: Option<f64>,
 }
 
 impl BreakingTracker {
     /// `still_level` is the height of the still-water surface (y), `wave_height` H0.
     pub fn new(still_level: f64, wave_height: f64, l0: f64) -> Self {
-        Self { still_level, wave_height, l0, breaking: None }
+        Self { still_level, wave_height, l0, breaking: None, impact: None }
     }
 
     /// Breaking point and time, once the face has been vertical.
@@ -77,10 +86,11 @@ impl BreakingTracker {
             (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid).map(|i| particles.position[i]).collect();
         let (body_counts, wide_counts) = neighbour_counts(&fluid, l0);
         let scattered = wide_counts.iter().filter(|&&c| c <= SCATTERED_MAX_NEIGHBOURS).count();
-        let bottom = self.still_level + FACE_BOTTOM * self.wave_height;
+        let bottom = self.still_level + (FACE_BOTTOM * self.wave_height).max(FACE_BOTTOM_SPACINGS * l0);
         let body: Vec<Vector<2>> =
             fluid.iter().zip(&body_counts).filter(|(x, c)| **c >= BODY_MIN_NEIGHBOURS && x[1] > bottom).map(|(x, _)| *x).collect();
-        let mut row = BreakingRow { time, x_b: f64::NAN, t_b: f64::NAN, x_t: f64::NAN, y_t: f64::NAN, l1: f64::NAN, scattered };
+        let mut row =
+            BreakingRow { time, x_b: f64::NAN, t_b: f64::NAN, x_t: f64::NAN, y_t: f64::NAN, l1: f64::NAN, t_impact: f64::NAN, scattered };
         if body.is_empty() {
             return row;
         }
@@ -113,6 +123,10 @@ impl BreakingTracker {
             row.x_t = tip[0];
             row.y_t = tip[1];
             let tip_slab = ((tip[1] - bottom) / l0).floor() as usize;
+            if tip_slab == 0 && t_b < time && self.impact.is_none() {
+                self.impact = Some(time);
+            }
+            row.t_impact = self.impact.unwrap_or(f64::NAN);
             // The face under the jet: slabs below the tip's, their most shoreward point.
             let face = front[..tip_slab.min(slabs)].iter().copied().filter(|x| x.is_finite() && *x < tip[0] - l0).fold(f64::NAN, f64::max);
             if face.is_finite() {
@@ -172,8 +186,8 @@ mod tests {
 
     #[test]
     fn a_leaning_face_is_not_breaking_and_an_overhang_is() {
-        // Still level 2, H = 10: slabs from y = 3.
-        let mut tracker = BreakingTracker::new(2.0, 10.0, 1.0);
+        // Still level 1, H = 20 (0.1 H = 2 spacings): slabs from y = 3.
+        let mut tracker = BreakingTracker::new(1.0, 20.0, 1.0);
         let leaning = tracker.observe(1.0, &wave(|y| 30.0 - 2.0 * y));
         assert!(leaning.x_b.is_nan() && tracker.breaking().is_none());
         // A plunging jet: a lip from the crest (rows y = 10.5, 11.5) reaching to x = 28.5, and
@@ -194,6 +208,46 @@ mod tests {
         assert_eq!((jet.x_t, jet.y_t), (28.5, 8.5));
         // The face below the tip is most shoreward at the lowest slab, x = 16.5 at y = 3.5.
         assert_eq!(jet.l1, 28.5 - 16.5);
+        assert!(jet.t_impact.is_nan(), "the jet hangs above the water ahead");
+        // The tip comes down onto the lowest slab (y = 3.5): the jet has impinged, for good.
+        for (y, from) in [(7.5, 27.5), (6.5, 27.5), (5.5, 27.5), (4.5, 27.5), (3.5, 27.5)] {
+            p.push(Vector::<2>::new(from, y), Vector::<2>::zeros(), Kind::Fluid);
+            p.push(Vector::<2>::new(from + 1.0, y), Vector::<2>::zeros(), Kind::Fluid);
+        }
+        assert_eq!(tracker.observe(3.0, &p).t_impact, 3.0);
+        assert_eq!(tracker.observe(4.0, &wave(|y| 20.0 - y)).t_impact, 3.0);
+    }
+
+    #[test]
+    fn the_still_water_ahead_is_not_the_jet_tip_at_coarse_spacings() {
+        // l0 = 1, H = 5 (0.1 H is half a spacing), still level 11: still water to x = 80 with its
+        // top particles at y = 10.5, some lifted by 1.1 l0 far ahead of the wave.
+        let mut tracker = BreakingTracker::new(11.0, 5.0, 1.0);
+        let mut p = Particles::<2>::default();
+        let mut row = |y: f64, from: f64, to: f64| {
+            let mut x = from;
+            while x <= to {
+                p.push(Vector::<2>::new(x, y), Vector::<2>::zeros(), Kind::Fluid);
+                x += 1.0;
+            }
+        };
+        for j in 0..11 {
+            row(j as f64 + 0.5, 0.5, 79.5);
+        }
+        row(11.6, 50.5, 59.5);
+        // The wave: a face leaning back (x = 36 − y), a lip at y = 17.5–18.5 reaching x = 35.5,
+        // its tip hanging down to (35.5, 15.5).
+        for j in 11..17 {
+            let y = j as f64 + 0.5;
+            row(y, 0.5, 36.0 - y);
+        }
+        row(17.5, 0.5, 35.5);
+        row(18.5, 0.5, 35.5);
+        row(16.5, 33.5, 35.5);
+        row(15.5, 33.5, 35.5);
+        let jet = tracker.observe(1.0, &p);
+        assert!(tracker.breaking().is_some(), "{jet:?}");
+        assert_eq!((jet.x_t, jet.y_t), (35.5, 15.5));
     }
 
     #[test]

@@ -235,7 +235,7 @@ impl Run {
         let breaking = match (&simulation, case.wavemaker.first()) {
             (AnySimulation::D2(_), Some(w)) => {
                 let mut tracker = BreakingTracker::new(w.still_water_depth, w.wave_height, case.particles.spacing);
-                replay_breaking(&mut tracker, &frames_path, time)?;
+                replay_breaking(&mut tracker, &frames_path, time, |_| Ok(()))?;
                 let mut file = DiagnosticsCsv::open_append(&dir.join("breaking.csv"), &["scattered"])?;
                 file.truncate_after("time", time)?;
                 Some((tracker, file))
@@ -338,7 +338,12 @@ fn advance_past(mut next: f64, time: f64, every: f64) -> f64 {
 
 /// Brings a fresh tracker to the state it had at `time` by observing the frames written up to
 /// then (the tracker remembers when the wave broke).
-fn replay_breaking(tracker: &mut BreakingTracker, frames: &Path, time: f64) -> Result<()> {
+fn replay_breaking(
+    tracker: &mut BreakingTracker,
+    frames: &Path,
+    time: f64,
+    mut each: impl FnMut(BreakingRow) -> Result<()>,
+) -> Result<()> {
     for (index, t) in crate::output::read_times(frames)?.into_iter().enumerate().filter(|(_, t)| *t <= time) {
         let frame = crate::output::read_frame(frames, index)?;
         let mut particles = crate::particles::Particles::<2>::default();
@@ -350,9 +355,36 @@ fn replay_breaking(tracker: &mut BreakingTracker, frames: &Path, time: f64) -> R
             };
             particles.push(crate::particles::Vector::<2>::new(x[0], x[1]), crate::particles::Vector::<2>::zeros(), kind);
         }
-        tracker.observe(t, &particles);
+        each(tracker.observe(t, &particles))?;
     }
     Ok(())
+}
+
+/// Measures the breaking diagnostics of a run again from its frames, with this build's tracker
+/// (for runs made before the tracker changed), and replaces DIR/breaking.csv; returns the number
+/// of frames measured. The case is DIR/case.toml; it must be 2D with a wavemaker. The new file is
+/// written beside the old one and renamed over it, so a failure leaves the old one.
+pub fn remeasure_breaking(dir: &Path) -> Result<usize> {
+    let case_path = dir.join("case.toml");
+    let text = std::fs::read_to_string(&case_path).map_err(|source| Error::Io { path: case_path.display().to_string(), source })?;
+    let case = Case::from_toml_str(&text)?;
+    let Some(w) = case.wavemaker.first() else {
+        return Err(Error::case("wavemaker", format!("{}: the run has no wavemaker, so no wave to measure", case_path.display())));
+    };
+    if case.domain.dimension != 2 {
+        return Err(Error::case("domain.dimension", "breaking diagnostics are measured on 2D runs"));
+    }
+    let mut tracker = BreakingTracker::new(w.still_water_depth, w.wave_height, case.particles.spacing);
+    let (path, partial) = (dir.join("breaking.csv"), dir.join("breaking.csv.partial"));
+    let mut file = DiagnosticsCsv::create(&partial, &BreakingRow::COLUMNS, &["scattered"])?;
+    let mut rows = 0;
+    replay_breaking(&mut tracker, &dir.join("particles.vtkhdf"), f64::INFINITY, |row| {
+        rows += 1;
+        Ok(file.write_row(&row.values())?)
+    })?;
+    drop(file);
+    std::fs::rename(&partial, &path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
+    Ok(rows)
 }
 
 /// Every region of a case with several must give fluid particles of its own (a region wholly

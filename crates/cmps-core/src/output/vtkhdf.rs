@@ -219,9 +219,14 @@ impl ParticleFile {
     }
 }
 
+/// What a failed open for reading says: a file still being written by `cmps run` is locked.
+const OPEN_FOR_READING: &str = "opening the file (if it is locked because `cmps run` is still \
+     writing it, wait for the run to end, or set HDF5_USE_FILE_LOCKING=FALSE to read the frames \
+     written so far)";
+
 /// Times of all frames of a file written by [`ParticleFile`].
 pub fn read_times(path: &Path) -> OutputResult<Vec<f64>> {
-    let file = File::open(path).context(path, "opening the file")?;
+    let file = File::open(path).context(path, OPEN_FOR_READING)?;
     let layout = Layout::open(path, &file)?;
     let frames = layout.frame_count(path)?;
     read_range(&layout.values, 0, frames).context(path, "reading Steps/Values")
@@ -229,7 +234,7 @@ pub fn read_times(path: &Path) -> OutputResult<Vec<f64>> {
 
 /// Frame `index` (0-based, in write order) of a file written by [`ParticleFile`].
 pub fn read_frame(path: &Path, index: usize) -> OutputResult<FrameData> {
-    let file = File::open(path).context(path, "opening the file")?;
+    let file = File::open(path).context(path, OPEN_FOR_READING)?;
     let layout = Layout::open(path, &file)?;
     let frames = layout.frame_count(path)?;
     if index >= frames {
