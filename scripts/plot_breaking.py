@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Plot the plunging-jet tip trajectory (x_t - x_b against y_t, the paper's Fig. 5) and the jet
 length L1(t) (Fig. 6) of several runs from their breaking.csv files, and print the breaking
-point, time and scattered-particle counts.
+point, time and scattered-particle counts. Each curve runs from breaking to the impact of the jet
+on the water ahead (breaking.csv's t_impact).
 
 Usage: python scripts/plot_breaking.py -o FIG.png LABEL=DIR [LABEL=DIR ...]
 """
@@ -37,10 +38,15 @@ def main():
             print(f"{label}: no breaking detected; max scattered particles {scattered:.0f}")
             continue
         x_b, t_b = broken[0]["x_b"], broken[0]["t_b"]
-        jet = [r for r in broken if not math.isnan(r["L1"])]
-        print(f"{label}: breaking at x_b = {x_b:.3f} m, t_b = {t_b:.3f} s; {len(jet)} frames with a jet; "
+        # The paper's curves end when the jet lands on the water ahead (t_impact).
+        t_impact = next((r["t_impact"] for r in broken if not math.isnan(r["t_impact"])), math.inf)
+        flight = [r for r in broken if r["time"] <= t_impact]
+        jet = [r for r in flight if not math.isnan(r["L1"])]
+        landed = f"the jet lands at t = {t_impact:.3f} s" if math.isfinite(t_impact) else "the jet does not land"
+        print(f"{label}: breaking at x_b = {x_b:.3f} m, t_b = {t_b:.3f} s; {landed}; "
+              f"{len(jet)} frames with a jet length, L1 up to {max((r['L1'] for r in jet), default=math.nan):.3f} m; "
               f"max scattered particles {scattered:.0f}")
-        ax_tip.plot([r["x_t"] - x_b for r in broken], [r["y_t"] for r in broken], "o-", ms=3, label=label)
+        ax_tip.plot([r["x_t"] - x_b for r in flight], [r["y_t"] for r in flight], "o-", ms=3, label=label)
         ax_l1.plot([r["time"] - t_b for r in jet], [r["L1"] for r in jet], "o-", ms=3, label=label)
     ax_tip.set(xlabel="x_t - x_b [m]", ylabel="y_t [m]", title="plunging jet tip (Fig. 5)")
     ax_l1.set(xlabel="t - t_b [s]", ylabel="L1 [m]", title="plunging jet length (Fig. 6)")

@@ -10,7 +10,10 @@
 //! most shoreward particle above the still-water level, and the face under the jet is the set of
 //! slabs below the tip: its most shoreward point is where it is vertical. The jet has impinged
 //! when, after breaking, its tip first comes down into the lowest slab (onto the water ahead);
-//! the paper's Fig. 5 trajectory ends there.
+//! the paper's Fig. 5 trajectory ends there. Breaking is sought only seaward of the still-water
+//! shoreline (the most shoreward fluid particle of the first state observed, the still water):
+//! beyond it, water running up the dry beach rises shoreward with the bed and would look like an
+//! overhang.
 
 use crate::neighbour::{CellGrid, NeighbourList};
 use crate::particles::{Kind, Particles, Vector};
@@ -66,12 +69,13 @@ pub struct BreakingTracker {
     l0: f64,
     breaking: Option<(f64, f64)>,
     impact: Option<f64>,
+    shoreline: Option<f64>,
 }
 
 impl BreakingTracker {
     /// `still_level` is the height of the still-water surface (y), `wave_height` H0.
     pub fn new(still_level: f64, wave_height: f64, l0: f64) -> Self {
-        Self { still_level, wave_height, l0, breaking: None, impact: None }
+        Self { still_level, wave_height, l0, breaking: None, impact: None, shoreline: None }
     }
 
     /// Breaking point and time, once the face has been vertical.
@@ -79,11 +83,13 @@ impl BreakingTracker {
         self.breaking
     }
 
-    /// Measures one state.
+    /// Measures one state. The first state observed must be the still water (it gives the
+    /// shoreline).
     pub fn observe(&mut self, time: f64, particles: &Particles<2>) -> BreakingRow {
         let l0 = self.l0;
         let fluid: Vec<Vector<2>> =
             (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid).map(|i| particles.position[i]).collect();
+        let shoreline = *self.shoreline.get_or_insert_with(|| fluid.iter().map(|x| x[0]).fold(f64::NEG_INFINITY, f64::max));
         let (body_counts, wide_counts) = neighbour_counts(&fluid, l0);
         let scattered = wide_counts.iter().filter(|&&c| c <= SCATTERED_MAX_NEIGHBOURS).count();
         let bottom = self.still_level + (FACE_BOTTOM * self.wave_height).max(FACE_BOTTOM_SPACINGS * l0);
@@ -96,20 +102,25 @@ impl BreakingTracker {
         }
         let top = body.iter().map(|x| x[1]).fold(f64::MIN, f64::max);
         let slabs = ((top - bottom) / l0).floor() as usize + 1;
+        // Fronts of the water above the bed of the still water (for breaking), and of all of it.
+        let mut seaward_front = vec![f64::NEG_INFINITY; slabs];
         let mut front = vec![f64::NEG_INFINITY; slabs];
         for x in &body {
             let k = (((x[1] - bottom) / l0).floor() as usize).min(slabs - 1);
             front[k] = front[k].max(x[0]);
+            if x[0] <= shoreline {
+                seaward_front[k] = seaward_front[k].max(x[0]);
+            }
         }
         if self.breaking.is_none() {
             // Vertical: a slab VERTICAL_SPAN or more above another, at or ahead of its front.
             'search: for k in VERTICAL_SPAN..slabs {
-                if !front[k].is_finite() {
+                if !seaward_front[k].is_finite() {
                     continue;
                 }
-                for lower in &front[..=k - VERTICAL_SPAN] {
-                    if lower.is_finite() && front[k] >= *lower {
-                        self.breaking = Some((front[k], time));
+                for lower in &seaward_front[..=k - VERTICAL_SPAN] {
+                    if lower.is_finite() && seaward_front[k] >= *lower {
+                        self.breaking = Some((seaward_front[k], time));
                         break 'search;
                     }
                 }
@@ -188,6 +199,7 @@ mod tests {
     fn a_leaning_face_is_not_breaking_and_an_overhang_is() {
         // Still level 1, H = 20 (0.1 H = 2 spacings): slabs from y = 3.
         let mut tracker = BreakingTracker::new(1.0, 20.0, 1.0);
+        tracker.observe(0.0, &wave(|y| if y < 3.0 { 40.0 } else { 0.0 })); // the shoreline: x = 39.5
         let leaning = tracker.observe(1.0, &wave(|y| 30.0 - 2.0 * y));
         assert!(leaning.x_b.is_nan() && tracker.breaking().is_none());
         // A plunging jet: a lip from the crest (rows y = 10.5, 11.5) reaching to x = 28.5, and
@@ -248,6 +260,23 @@ mod tests {
         let jet = tracker.observe(1.0, &p);
         assert!(tracker.breaking().is_some(), "{jet:?}");
         assert_eq!((jet.x_t, jet.y_t), (35.5, 15.5));
+    }
+
+    #[test]
+    fn water_running_up_the_dry_beach_is_not_breaking() {
+        // Still water to the shoreline x = 40.5 (level 11; with H = 5 the slabs start at y = 13),
+        // then a sheet running up beyond it, each row two spacings further shoreward.
+        let mut tracker = BreakingTracker::new(11.0, 5.0, 1.0);
+        let still = wave(|y| if y < 11.0 { 40.5 } else { 0.0 });
+        tracker.observe(0.0, &still);
+        let mut p = still.clone();
+        for k in 0..6 {
+            for i in 0..5 {
+                p.push(Vector::<2>::new(41.5 + (2 * k + i) as f64, 13.5 + k as f64), Vector::<2>::zeros(), Kind::Fluid);
+            }
+        }
+        let row = tracker.observe(1.0, &p);
+        assert!(row.x_b.is_nan() && tracker.breaking().is_none(), "{row:?}");
     }
 
     #[test]
