@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Plot the plunging-jet tip trajectory (x_t - x_b against y_t, the paper's Fig. 5) and the jet
 length L1(t) (Fig. 6) of several runs from their breaking.csv files, and print the breaking
-point, time and scattered-particle counts. Each curve runs from breaking to the impact of the jet
-on the water ahead (breaking.csv's t_impact).
+point, time and scattered-particle counts. Each curve follows the tip while a jet hangs over the face,
+up to its impact on the water ahead (breaking.csv's t_impact).
 
 Usage: python scripts/plot_breaking.py -o FIG.png LABEL=DIR [LABEL=DIR ...]
 """
@@ -40,7 +40,8 @@ def main():
         x_b, t_b = broken[0]["x_b"], broken[0]["t_b"]
         # The paper's curves end when the jet lands on the water ahead (t_impact).
         t_impact = next((r["t_impact"] for r in broken if not math.isnan(r["t_impact"])), math.inf)
-        flight = [r for r in broken if r["time"] <= t_impact]
+        # The tip of a jet: frames with a jet over a face, and the landing.
+        flight = [r for r in broken if r["time"] <= t_impact and (not math.isnan(r["L1"]) or r["time"] == t_impact)]
         jet = [r for r in flight if not math.isnan(r["L1"])]
         landed = f"the jet lands at t = {t_impact:.3f} s" if math.isfinite(t_impact) else "the jet does not land"
         print(f"{label}: breaking at x_b = {x_b:.3f} m, t_b = {t_b:.3f} s; {landed}; "

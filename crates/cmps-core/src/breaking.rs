@@ -9,8 +9,9 @@
 //! vertical when some slab lies at or ahead of a lower slab. After breaking, the jet tip is the
 //! most shoreward particle above the still-water level, and the face under the jet is the set of
 //! slabs below the tip: its most shoreward point is where it is vertical. The jet has impinged
-//! when, after breaking, its tip first comes down into the lowest slab (onto the water ahead);
-//! the paper's Fig. 5 trajectory ends there. Breaking is sought only seaward of the still-water
+//! when, once a jet has hung over a face (L1 defined), its tip first comes down into the lowest
+//! slab (onto the water ahead); the paper's Fig. 5 trajectory ends there. (Until the lip overtakes
+//! the foot of the face, the most shoreward point is that foot, in the lowest slab: no impact yet.) Breaking is sought only seaward of the still-water
 //! shoreline (the most shoreward fluid particle of the first state observed, the still water):
 //! beyond it, water running up the dry beach rises shoreward with the bed and would look like an
 //! overhang.
@@ -69,13 +70,14 @@ pub struct BreakingTracker {
     l0: f64,
     breaking: Option<(f64, f64)>,
     impact: Option<f64>,
+    jet_seen: bool,
     shoreline: Option<f64>,
 }
 
 impl BreakingTracker {
     /// `still_level` is the height of the still-water surface (y), `wave_height` H0.
     pub fn new(still_level: f64, wave_height: f64, l0: f64) -> Self {
-        Self { still_level, wave_height, l0, breaking: None, impact: None, shoreline: None }
+        Self { still_level, wave_height, l0, breaking: None, impact: None, jet_seen: false, shoreline: None }
     }
 
     /// Breaking point and time, once the face has been vertical.
@@ -134,15 +136,16 @@ impl BreakingTracker {
             row.x_t = tip[0];
             row.y_t = tip[1];
             let tip_slab = ((tip[1] - bottom) / l0).floor() as usize;
-            if tip_slab == 0 && t_b < time && self.impact.is_none() {
-                self.impact = Some(time);
-            }
-            row.t_impact = self.impact.unwrap_or(f64::NAN);
             // The face under the jet: slabs below the tip's, their most shoreward point.
             let face = front[..tip_slab.min(slabs)].iter().copied().filter(|x| x.is_finite() && *x < tip[0] - l0).fold(f64::NAN, f64::max);
             if face.is_finite() {
                 row.l1 = tip[0] - face;
+                self.jet_seen = true;
             }
+            if tip_slab == 0 && self.jet_seen && self.impact.is_none() {
+                self.impact = Some(time);
+            }
+            row.t_impact = self.impact.unwrap_or(f64::NAN);
         }
         row
     }
@@ -228,6 +231,17 @@ mod tests {
         }
         assert_eq!(tracker.observe(3.0, &p).t_impact, 3.0);
         assert_eq!(tracker.observe(4.0, &wave(|y| 20.0 - y)).t_impact, 3.0);
+    }
+
+    #[test]
+    fn the_foot_of_a_vertical_face_is_no_impact() {
+        // Still level 1, H = 20: slabs from y = 3. A vertical face breaks; its most shoreward
+        // point is its foot, in the lowest slab, but no jet has formed, so nothing has landed.
+        let mut tracker = BreakingTracker::new(1.0, 20.0, 1.0);
+        tracker.observe(0.0, &wave(|y| if y < 3.0 { 40.0 } else { 0.0 }));
+        let row = tracker.observe(1.0, &wave(|_| 20.0));
+        assert_eq!((row.x_b, row.x_t, row.y_t), (19.5, 19.5, 3.5));
+        assert!(row.l1.is_nan() && row.t_impact.is_nan(), "{row:?}");
     }
 
     #[test]
