@@ -88,7 +88,10 @@ pub fn draw(picture: &Picture, face: &Typeface) -> Result<(Canvas, Vec<Rect>), E
             plot_h,
         );
         let baseline = (plot.y0 - px(0.45)) as f64;
-        face.draw(&mut canvas, &panel.caption, plot.x0 as f64, baseline, f, colour::BLACK);
+        // A caption wider than its panel (many narrow columns) is set smaller, not over its
+        // neighbour.
+        let size = f * (plot_w as f64 / face.width(&panel.caption, f)).min(1.0);
+        face.draw(&mut canvas, &panel.caption, plot.x0 as f64, baseline, size, colour::BLACK);
         draw_particles(&mut canvas, picture, panel, plot);
         canvas.outline_rect(plot, colour::FRAME);
         plots.push(plot);
