@@ -17,4 +17,4 @@ bin="$(cargo metadata --format-version 1 --no-deps | python -c 'import json,sys;
 "$bin" run "$case" --out "$out/cmps-sbv" --set method.pressure_gradient=cmps --set method.viscosity=strain-based "$@"
 python scripts/plot_breaking.py -o "$out/jet.png" MPS="$out/mps" CMPS="$out/cmps" CMPS-SBV="$out/cmps-sbv"
 "$bin" render --grid "$out/mps,$out/cmps,$out/cmps-sbv" --labels MPS,CMPS,CMPS-SBV \
-  --times "${BREAKER_TIMES:-3.8,4.2,4.6,5.0}" --color speed --window "${BREAKER_WINDOW:-4.5,8.5,0.0,0.7}" -o "$out/montage.png"
+  --times "${BREAKER_TIMES:-4.36,4.46,4.54,4.64,4.8}" --color speed --window "${BREAKER_WINDOW:-6.0,7.8,0.2,0.48}" -o "$out/montage.png"
