@@ -11,10 +11,10 @@
 //! slabs below the tip: its most shoreward point is where it is vertical. The jet has impinged
 //! when, once a jet has hung over a face (L1 defined), its tip first comes down into the lowest
 //! slab (onto the water ahead); the paper's Fig. 5 trajectory ends there. (Until the lip overtakes
-//! the foot of the face, the most shoreward point is that foot, in the lowest slab: no impact yet.) Breaking is sought only seaward of the still-water
-//! shoreline (the most shoreward fluid particle of the first state observed, the still water):
-//! beyond it, water running up the dry beach rises shoreward with the bed and would look like an
-//! overhang.
+//! the foot of the face, the most shoreward point is that foot, in the lowest slab: no impact
+//! yet.) Breaking is sought only seaward of the still-water shoreline (the most shoreward fluid
+//! particle of the first state observed, the still water): beyond it, water running up the dry
+//! beach rises shoreward with the bed and would look like an overhang.
 
 use crate::neighbour::{CellGrid, NeighbourList};
 use crate::particles::{Kind, Particles, Vector};

@@ -203,12 +203,9 @@ impl Run {
             file.write_row(&gauge_row(&simulation))?;
             gauges = Some(file);
         }
-        let mut breaking = match (&simulation, case.wavemaker.first()) {
-            (AnySimulation::D2(_), Some(w)) => Some((
-                BreakingTracker::new(w.still_water_depth, w.wave_height, case.particles.spacing),
-                DiagnosticsCsv::create(&dir.join("breaking.csv"), &BreakingRow::COLUMNS, &["scattered"])?,
-            )),
-            _ => None,
+        let mut breaking = match breaking_tracker(case) {
+            Some(tracker) => Some((tracker, create_breaking_csv(&dir.join("breaking.csv"))?)),
+            None => None,
         };
         observe_breaking(&simulation, &mut breaking)?;
         simulation.write_frame(&mut frames)?;
@@ -232,15 +229,14 @@ impl Run {
         let case_path = dir.join("case.toml");
         std::fs::write(&case_path, case.to_toml()).map_err(|source| Error::Io { path: case_path.display().to_string(), source })?;
         let frames_path = dir.join("particles.vtkhdf");
-        let breaking = match (&simulation, case.wavemaker.first()) {
-            (AnySimulation::D2(_), Some(w)) => {
-                let mut tracker = BreakingTracker::new(w.still_water_depth, w.wave_height, case.particles.spacing);
+        let breaking = match breaking_tracker(case) {
+            Some(mut tracker) => {
                 replay_breaking(&mut tracker, &frames_path, time, |_| Ok(()))?;
                 let mut file = DiagnosticsCsv::open_append(&dir.join("breaking.csv"), &["scattered"])?;
                 file.truncate_after("time", time)?;
                 Some((tracker, file))
             }
-            _ => None,
+            None => None,
         };
         let mut frames = ParticleFile::open_append(&frames_path)?;
         frames.truncate_after(time)?;
@@ -366,25 +362,40 @@ fn replay_breaking(
 /// written beside the old one and renamed over it, so a failure leaves the old one.
 pub fn remeasure_breaking(dir: &Path) -> Result<usize> {
     let case_path = dir.join("case.toml");
-    let text = std::fs::read_to_string(&case_path).map_err(|source| Error::Io { path: case_path.display().to_string(), source })?;
+    let text = std::fs::read_to_string(&case_path).map_err(|e| Error::Parse {
+        message: format!("{}: cannot read it ({e}): is {} the output directory of `cmps run`?", case_path.display(), dir.display()),
+    })?;
     let case = Case::from_toml_str(&text)?;
-    let Some(w) = case.wavemaker.first() else {
-        return Err(Error::case("wavemaker", format!("{}: the run has no wavemaker, so no wave to measure", case_path.display())));
+    let Some(mut tracker) = breaking_tracker(&case) else {
+        return Err(Error::case(
+            "wavemaker",
+            format!("{}: the run has no wavemaker (or is not 2D), so no wave to measure", case_path.display()),
+        ));
     };
-    if case.domain.dimension != 2 {
-        return Err(Error::case("domain.dimension", "breaking diagnostics are measured on 2D runs"));
-    }
-    let mut tracker = BreakingTracker::new(w.still_water_depth, w.wave_height, case.particles.spacing);
     let (path, partial) = (dir.join("breaking.csv"), dir.join("breaking.csv.partial"));
-    let mut file = DiagnosticsCsv::create(&partial, &BreakingRow::COLUMNS, &["scattered"])?;
+    let mut file = create_breaking_csv(&partial)?;
     let mut rows = 0;
-    replay_breaking(&mut tracker, &dir.join("particles.vtkhdf"), f64::INFINITY, |row| {
+    let replayed = replay_breaking(&mut tracker, &dir.join("particles.vtkhdf"), f64::INFINITY, |row| {
         rows += 1;
         Ok(file.write_row(&row.values())?)
-    })?;
+    });
     drop(file);
+    if let Err(e) = replayed {
+        let _ = std::fs::remove_file(&partial);
+        return Err(e);
+    }
     std::fs::rename(&partial, &path).map_err(|source| Error::Io { path: path.display().to_string(), source })?;
     Ok(rows)
+}
+
+/// The breaking tracker of a case: 2D cases with a wavemaker have one (it follows the first).
+fn breaking_tracker(case: &Case) -> Option<BreakingTracker> {
+    let w = case.wavemaker.first().filter(|_| case.domain.dimension == 2)?;
+    Some(BreakingTracker::new(w.still_water_depth, w.wave_height, case.particles.spacing))
+}
+
+fn create_breaking_csv(path: &Path) -> Result<DiagnosticsCsv> {
+    Ok(DiagnosticsCsv::create(path, &BreakingRow::COLUMNS, &["scattered"])?)
 }
 
 /// Every region of a case with several must give fluid particles of its own (a region wholly
