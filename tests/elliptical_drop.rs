@@ -13,17 +13,19 @@ const CMPS_LINEAR_MOMENTUM_BOUND: f64 = 1e-12;
 const CMPS_ANGULAR_MOMENTUM_BOUND: f64 = 1e-3;
 /// MPS's linear-momentum error must exceed CMPS's by at least this factor (Fig. 2's contrast).
 const MPS_TO_CMPS_MOMENTUM_RATIO: f64 = 1e3;
-/// The y semi-axis at t = 0.0076 s against the ODE, at the finest CI spacing (R/50). Measured:
-/// 1.5 % (MPS) and 1.6 % (CMPS), above the 1 % aimed for, because of the area error below; a
-/// drop without pressure (kinematic stretching) would be 10 % off.
-const SEMI_AXIS_TOLERANCE: f64 = 0.02;
-/// Area πab against πR², from second moments. A known deviation, not round-off: the stretched
-/// lattice (rows 1.9 l0 apart, particles 0.5 l0 apart in a row at the end) has a number density
-/// ≈ 1.5 n0 under an isotropic kernel, so the n-based PPE pushes the rows apart in x and the drop
-/// grows ≈ 23 % in area (MPS and CMPS alike; insensitive to radii, relaxation, clamping and the
-/// collision guard). This bound catches a further regression; closing the gap needs a
-/// divergence-based source or particle shifting (later Khayyer–Gotoh corrections).
-const AREA_TOLERANCE: f64 = 0.3;
+/// The y semi-axis at t = 0.0076 s against the ODE, at the finest CI spacing (R/50): the 1 % the
+/// issue aims for. Measured with the cases' jitter of 0.15 l0, seeds 0–2: 0.37–0.47 % (MPS),
+/// 0.04–0.07 % (CMPS). A drop without pressure (kinematic stretching) would be 10 % off.
+const SEMI_AXIS_TOLERANCE: f64 = 0.01;
+/// Area πab against πR², from second moments, at R/50. Measured with the jitter: 2.5–2.9 % (MPS)
+/// and 2.0 % (CMPS), seeds 0–2; the x semi-axis stays 2 % wide. On the plain lattice the area
+/// grows 24 % (printed by the test): the stretched rows (1.9 l0 apart, particles 0.5 l0 apart in
+/// a row at the end) cannot interleave, since no particle is pushed off its row's mirror line,
+/// and their number density ≈ 1.5 n0 makes the PPE push them apart in x.
+const AREA_TOLERANCE: f64 = 0.05;
+/// With the jitter the area error must be at least this many times smaller than on the plain
+/// lattice (measured: 24.5 % against 2.6 %, MPS).
+const JITTER_AREA_GAIN: f64 = 4.0;
 /// Lattice offset (× l0) that breaks the mirror symmetry of the initial particles: on a symmetric
 /// lattice the MPS errors cancel pair by pair and its momentum stays at round-off too.
 const ASYMMETRIC_OFFSET: &str = "[0.31, 0.17]";
@@ -73,8 +75,13 @@ fn second_moments(sim: &Simulation<2>) -> (f64, f64) {
 }
 
 fn run_drop(method: &str, l0: f64, offset: Option<&str>) -> DropRun {
+    run_drop_with(method, l0, offset, &[])
+}
+
+fn run_drop_with(method: &str, l0: f64, offset: Option<&str>, extra: &[(&str, &str)]) -> DropRun {
     let text = std::fs::read_to_string(format!("cases/elliptical_drop_{method}.toml")).expect("case file");
     let mut overrides = vec![("particles.spacing".to_string(), l0.to_string())];
+    overrides.extend(extra.iter().map(|(k, v)| (k.to_string(), v.to_string())));
     if let Some(offset) = offset {
         overrides.push(("fluid.region.0.lattice_offset".to_string(), offset.to_string()));
     }
@@ -134,4 +141,23 @@ fn semi_axes_follow_the_incompressible_solution() {
             }
         }
     }
+}
+
+#[test]
+fn the_jitter_lets_the_stretched_drop_keep_its_area() {
+    let area_error = |run: &DropRun| (run.a * run.b - R * R).abs() / (R * R);
+    let jittered = run_drop("mps", 0.02, None);
+    let lattice = run_drop_with("mps", 0.02, None, &[("fluid.region.0.jitter", "0.0")]);
+    println!(
+        "mps l0 = 0.02: area error {:.2} % with the jitter, {:.2} % on the plain lattice (a = {:.4})",
+        100.0 * area_error(&jittered),
+        100.0 * area_error(&lattice),
+        lattice.a
+    );
+    assert!(
+        JITTER_AREA_GAIN * area_error(&jittered) < area_error(&lattice),
+        "jitter: {:.4}, plain lattice: {:.4}",
+        area_error(&jittered),
+        area_error(&lattice)
+    );
 }

@@ -2,6 +2,8 @@
 //! laid along its normal, or an open-top tank) made of wall and dummy particles.
 
 use nalgebra::{SMatrix, Vector2};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 use crate::case::{Case, Region, Side, Tank, Wall};
 use crate::neighbour::{CellGrid, NeighbourList};
@@ -120,13 +122,16 @@ pub fn fill_region<const D: usize>(region: &Region, l0: f64) -> Vec<(Vector<D>, 
                 .collect::<Vec<_>>();
             (points, (min + max) / 2.0, velocity, velocity_gradient)
         }
-        Region::Circle { center, radius, lattice_offset, velocity, velocity_gradient } => {
+        Region::Circle { center, radius, lattice_offset, jitter, jitter_seed, velocity, velocity_gradient } => {
             let c = vector::<D>(center);
             let offset = lattice_offset.as_ref().map(|o| vector::<D>(o)).unwrap_or_else(Vector::<D>::zeros);
             let reach = (radius / l0).ceil() as usize + 1;
+            let mut rng = ChaCha8Rng::seed_from_u64(jitter_seed.unwrap_or(0));
+            let jitter = jitter.unwrap_or(0.0);
             let points = lattice([2 * reach + 1; D])
                 .map(|index| c + Vector::<D>::from_fn(|k, _| (index[k] as f64 - reach as f64 + offset[k]) * l0))
                 .filter(|x| (x - c).norm() < *radius)
+                .map(|x| if jitter > 0.0 { x + Vector::<D>::from_fn(|_, _| rng.random_range(-jitter..jitter) * l0) } else { x })
                 .collect::<Vec<_>>();
             (points, c, velocity, velocity_gradient)
         }
@@ -315,13 +320,39 @@ mod tests {
 
     #[test]
     fn circle_fill_is_symmetric_about_its_centre() {
-        let region = Region::Circle { center: vec![0.0, 0.0], radius: 1.0, lattice_offset: None, velocity: None, velocity_gradient: None };
+        let region = Region::Circle { center: vec![0.0, 0.0], radius: 1.0, lattice_offset: None, jitter: None, jitter_seed: None, velocity: None, velocity_gradient: None };
         let points = fill_region::<2>(&region, 0.1);
         let sum: Vector<2> = points.iter().map(|(x, _)| *x).sum();
         assert!(sum.norm() < 1e-12);
         // Gauss circle problem: the count approaches π R²/l0².
         let area = points.len() as f64 * 0.01;
         assert!((area - std::f64::consts::PI).abs() < 0.05 * std::f64::consts::PI, "area {area}");
+    }
+
+    /// The jitter moves each point by at most jitter·l0 per component, the same seed gives the
+    /// same points, and another seed other points.
+    #[test]
+    fn circle_jitter_is_bounded_and_reproducible() {
+        let circle = |jitter: Option<f64>, seed: Option<u64>| Region::Circle {
+            center: vec![0.0, 0.0],
+            radius: 1.0,
+            lattice_offset: None,
+            jitter,
+            jitter_seed: seed,
+            velocity: None,
+            velocity_gradient: Some(vec![vec![-100.0, 0.0], vec![0.0, 100.0]]),
+        };
+        let l0 = 0.1;
+        let plain = fill_region::<2>(&circle(None, None), l0);
+        let jittered = fill_region::<2>(&circle(Some(0.15), Some(3)), l0);
+        assert_eq!(plain.len(), jittered.len());
+        let largest = plain.iter().zip(&jittered).map(|(a, b)| (a.0 - b.0).amax()).fold(0.0, f64::max);
+        assert!(largest <= 0.15 * l0 && largest > 0.1 * l0, "largest displacement {largest}");
+        // The velocity field is evaluated at the jittered point.
+        let (x, u) = jittered[7];
+        assert!((u - Vector::<2>::new(-100.0 * x[0], 100.0 * x[1])).norm() < 1e-12);
+        assert_eq!(jittered, fill_region::<2>(&circle(Some(0.15), Some(3)), l0));
+        assert_ne!(jittered, fill_region::<2>(&circle(Some(0.15), Some(4)), l0));
     }
 
     #[test]

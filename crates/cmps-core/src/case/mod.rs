@@ -234,8 +234,13 @@ impl Validator {
                     }
                     (velocity, velocity_gradient)
                 }
-                Region::Circle { center, radius, lattice_offset, velocity, velocity_gradient } => {
+                Region::Circle { center, radius, lattice_offset, jitter, velocity, velocity_gradient, .. } => {
                     self.positive(&format!("{key}.radius"), *radius);
+                    if let Some(jitter) = jitter
+                        && !(0.0..0.5).contains(jitter)
+                    {
+                        self.problem(format!("{key}.jitter"), format!("is {jitter}; it is a fraction of the spacing, in [0, 0.5)"));
+                    }
                     if let Some(offset) = lattice_offset
                         && self.vector(&format!("{key}.lattice_offset"), offset)
                         && offset.iter().any(|o| !(0.0..1.0).contains(o))

@@ -137,6 +137,16 @@ pub enum Region {
         /// started on it — an offset breaks that symmetry (the elliptical-drop test uses it).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         lattice_offset: Option<Vec<f64>>,
+        /// Random displacement of every lattice point, × l0: each component uniform in
+        /// [−jitter, jitter], in [0, 0.5). Default 0 (the plain lattice). A lattice keeps its
+        /// rows under a stretching flow — no particle leaves a row's mirror plane — so a
+        /// stretched drop cannot rearrange and grows in area; a jitter of about 0.15 breaks that
+        /// (tests/elliptical_drop.rs). Above about 0.25 pairs start too close and collide.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        jitter: Option<f64>,
+        /// Seed of the jitter's random numbers (ChaCha8), so a run is reproducible. Default 0.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        jitter_seed: Option<u64>,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         velocity: Option<Vec<f64>>,
         #[serde(default, skip_serializing_if = "Option::is_none")]
