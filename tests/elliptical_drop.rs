@@ -74,17 +74,11 @@ fn second_moments(sim: &Simulation<2>) -> (f64, f64) {
     })
 }
 
-fn run_drop(method: &str, l0: f64, offset: Option<&str>) -> DropRun {
-    run_drop_with(method, l0, offset, &[])
-}
-
-fn run_drop_with(method: &str, l0: f64, offset: Option<&str>, extra: &[(&str, &str)]) -> DropRun {
+/// Runs cases/elliptical_drop_{method}.toml at spacing l0 with further case overrides.
+fn run_drop(method: &str, l0: f64, extra: &[(&str, &str)]) -> DropRun {
     let text = std::fs::read_to_string(format!("cases/elliptical_drop_{method}.toml")).expect("case file");
     let mut overrides = vec![("particles.spacing".to_string(), l0.to_string())];
     overrides.extend(extra.iter().map(|(k, v)| (k.to_string(), v.to_string())));
-    if let Some(offset) = offset {
-        overrides.push(("fluid.region.0.lattice_offset".to_string(), offset.to_string()));
-    }
     let case = Case::from_toml_str_with_overrides(&text, &overrides).expect("valid case");
     let mut sim = Simulation::<2>::new(&case).expect("simulation");
     let mass = sim.mass();
@@ -106,8 +100,9 @@ fn run_drop_with(method: &str, l0: f64, offset: Option<&str>, extra: &[(&str, &s
 #[test]
 fn cmps_conserves_momentum_and_mps_does_not() {
     let l0 = 0.04;
-    let cmps = run_drop("cmps", l0, Some(ASYMMETRIC_OFFSET));
-    let mps = run_drop("mps", l0, Some(ASYMMETRIC_OFFSET));
+    let offset = [("fluid.region.0.lattice_offset", ASYMMETRIC_OFFSET)];
+    let cmps = run_drop("cmps", l0, &offset);
+    let mps = run_drop("mps", l0, &offset);
     println!("l0 = {l0}: linear momentum error CMPS {:.3e}, MPS {:.3e} (ratio {:.3e})", cmps.linear, mps.linear, mps.linear / cmps.linear);
     println!("l0 = {l0}: angular momentum error CMPS {:.3e}, MPS {:.3e}", cmps.angular, mps.angular);
     assert!(cmps.linear <= CMPS_LINEAR_MOMENTUM_BOUND, "CMPS linear momentum error {:.3e} > {CMPS_LINEAR_MOMENTUM_BOUND:e}", cmps.linear);
@@ -120,44 +115,40 @@ fn cmps_conserves_momentum_and_mps_does_not() {
     );
 }
 
+fn area_error(run: &DropRun) -> f64 {
+    (run.a * run.b - R * R).abs() / (R * R)
+}
+
+/// The semi-axes and area of both methods against the ODE; and, for MPS at R/50, that the
+/// cases' jitter is what keeps the area (the plain lattice run beside it).
 #[test]
 fn semi_axes_follow_the_incompressible_solution() {
     let (a_ref, b_ref) = ellipse_axes(0.0076);
     for method in ["mps", "cmps"] {
         for l0 in [0.04, 0.02] {
-            let run = run_drop(method, l0, None);
+            let run = run_drop(method, l0, &[]);
             let b_error = (run.b - b_ref).abs() / b_ref;
-            let area_error = (run.a * run.b - R * R).abs() / (R * R);
             println!(
                 "{method} l0 = {l0}: a = {:.4} (ODE {a_ref:.4}), b = {:.4} (ODE {b_ref:.4}), b error {:.2} %, area error {:.2} %",
                 run.a,
                 run.b,
                 100.0 * b_error,
-                100.0 * area_error
+                100.0 * area_error(&run)
             );
             if l0 == 0.02 {
                 assert!(b_error < SEMI_AXIS_TOLERANCE, "{method}: b = {:.4} vs {b_ref:.4}", run.b);
-                assert!(area_error < AREA_TOLERANCE, "{method}: a·b = {:.4} vs R² = 1", run.a * run.b);
+                assert!(area_error(&run) < AREA_TOLERANCE, "{method}: a·b = {:.4} vs R² = 1", run.a * run.b);
+                if method == "mps" {
+                    let lattice = run_drop(method, l0, &[("fluid.region.0.jitter", "0.0")]);
+                    println!("{method} l0 = {l0}, plain lattice: a = {:.4}, area error {:.2} %", lattice.a, 100.0 * area_error(&lattice));
+                    assert!(
+                        JITTER_AREA_GAIN * area_error(&run) < area_error(&lattice),
+                        "jitter: {:.4}, plain lattice: {:.4}",
+                        area_error(&run),
+                        area_error(&lattice)
+                    );
+                }
             }
         }
     }
-}
-
-#[test]
-fn the_jitter_lets_the_stretched_drop_keep_its_area() {
-    let area_error = |run: &DropRun| (run.a * run.b - R * R).abs() / (R * R);
-    let jittered = run_drop("mps", 0.02, None);
-    let lattice = run_drop_with("mps", 0.02, None, &[("fluid.region.0.jitter", "0.0")]);
-    println!(
-        "mps l0 = 0.02: area error {:.2} % with the jitter, {:.2} % on the plain lattice (a = {:.4})",
-        100.0 * area_error(&jittered),
-        100.0 * area_error(&lattice),
-        lattice.a
-    );
-    assert!(
-        JITTER_AREA_GAIN * area_error(&jittered) < area_error(&lattice),
-        "jitter: {:.4}, plain lattice: {:.4}",
-        area_error(&jittered),
-        area_error(&lattice)
-    );
 }
