@@ -1,61 +1,107 @@
 #!/usr/bin/env python3
-"""The fluid's mechanical energy from a run's frames: kinetic Σ ½ m|u|², potential Σ m g·(x0 − x)
-relative to the first frame, and their sum, per unit width in 2D [J/m] (per case in 3D [J]).
-Each particle's mass is ρ l0^D, as in cmps's kinetic_energy diagnostic. Once no wall does work
-on the fluid (a wavemaker has stopped), the sum can only fall: its loss is the dissipation.
+"""The fluid's mechanical energy from a run's diagnostics.csv: kinetic, potential relative to the
+initial state, and their sum, per unit width in 2D [J/m] (per case in 3D [J]). Once no wall does
+work on the fluid (a wavemaker has stopped), the sum can only fall: its loss is the dissipation.
 
-Usage: python scripts/energy.py DIR [--times 2.5,3,4]   (default: every frame)
+With --budget, it also sums the energy budget's columns between the times (or over the run):
+how much each stage of the step (predictor, collision guard, pressure correction, removal) changed
+the energy. With -o FILE.png, it draws the running sums of the stages against time, the predictor's
+drawn as its deviation from −½ m|g|²Δt² per fluid particle (the free fall's, which the pressure
+correction returns).
+
+Usage: python scripts/energy.py DIR [DIR ...] [--times 2.5,3,4] [--budget] [-o budget.png]
+                                                 (default times: every 0.1 s)
 """
 
 import argparse
+import csv
 import tomllib
 from pathlib import Path
 
 import numpy as np
-import vtk
-from vtk.util.numpy_support import vtk_to_numpy
+
+STAGES = ("energy_explicit", "energy_collision", "energy_pressure", "energy_removed")
+
+
+def read_run(parser, directory):
+    path = Path(directory) / "diagnostics.csv"
+    if not path.exists():
+        parser.error(f"{path} is missing: is {directory} the output directory of `cmps run`?")
+    with path.open() as f:
+        rows = list(csv.DictReader(f))
+    if not rows or "potential_energy" not in rows[0]:
+        parser.error(f"{path} has no energy budget columns: it was written by a cmps older than them; rerun the case")
+    columns = {name: np.array([float(r[name]) for r in rows]) for name in rows[0]}
+    case = tomllib.loads((Path(directory) / "case.toml").read_text())
+    dimension = case["domain"]["dimension"]
+    mass = case["fluid"].get("density", 1000.0) * case["particles"]["spacing"] ** dimension
+    g2 = sum(x * x for x in case["fluid"]["gravity"])
+    # The free fall's share of the predictor, to draw the rest of it.
+    columns["free_fall"] = -0.5 * mass * g2 * columns["dt"] ** 2 * columns["fluid_particles"]
+    return columns, ("J/m" if dimension == 2 else "J")
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("dir", help="output directory of `cmps run` (particles.vtkhdf, case.toml)")
-    parser.add_argument("--times", help="comma-separated times [s]; the nearest frame of each is used")
+    parser.add_argument("dirs", nargs="+", help="output directories of `cmps run`")
+    parser.add_argument("--times", help="comma-separated times [s]; the nearest step of each is used")
+    parser.add_argument("--budget", action="store_true", help="also sum each stage of the budget between the times")
+    parser.add_argument("-o", "--output", help="PNG of the budget's running sums against time")
     args = parser.parse_args()
-    directory = Path(args.dir)
-    for name in ("case.toml", "particles.vtkhdf"):
-        if not (directory / name).exists():
-            parser.error(f"{directory / name} is missing: is {directory} the output directory of `cmps run`?")
-    case = tomllib.loads((directory / "case.toml").read_text())
-    dimension = case["domain"]["dimension"]
-    mass = case["fluid"].get("density", 1000.0) * case["particles"]["spacing"] ** dimension
-    gravity = np.array(case["fluid"]["gravity"] + [0.0] * (3 - dimension))
-    reader = vtk.vtkHDFReader()
-    reader.SetFileName(str(directory / "particles.vtkhdf"))
-    reader.UpdateInformation()
-    times = reader.GetOutputInformation(0).Get(vtk.vtkStreamingDemandDrivenPipeline.TIME_STEPS())
-    if times is None:
-        parser.error(f"{directory / 'particles.vtkhdf'} cannot be read (is `cmps run` still writing it?)")
-    times = list(times)
-    frames = range(len(times))
-    if args.times:
-        frames = [min(frames, key=lambda k, w=float(w): abs(times[k] - w)) for w in args.times.split(",")]
-    unit = "J/m" if dimension == 2 else "J"
-    print(f"time [s],kinetic [{unit}],potential [{unit}],total [{unit}]")
-    potential_0 = None
-    for k in [0, *frames]:
-        reader.UpdateTimeStep(times[k])
-        reader.Update()
-        output = reader.GetOutput()
-        kind = vtk_to_numpy(output.GetPointData().GetArray("kind"))
-        fluid = kind == 0
-        x = vtk_to_numpy(output.GetPoints().GetData())[fluid]
-        u = vtk_to_numpy(output.GetPointData().GetArray("velocity"))[fluid]
-        kinetic = 0.5 * mass * float((u**2).sum())
-        potential = -mass * float((x @ gravity).sum())
-        if potential_0 is None:
-            potential_0 = potential
-            continue
-        print(f"{times[k]:.4f},{kinetic:.3f},{potential - potential_0:.3f},{kinetic + potential - potential_0:.3f}")
+    runs = [(d, *read_run(parser, d)) for d in args.dirs]
+    for directory, c, unit in runs:
+        t = c["time"]
+        wanted = [float(w) for w in args.times.split(",")] if args.times else np.arange(0.0, t[-1] + 1e-9, 0.1)
+        steps = sorted({int(np.abs(t - w).argmin()) for w in wanted})
+        potential_0 = c["potential_energy"][0]
+        print(f"# {directory}")
+        header = f"time [s],kinetic [{unit}],potential [{unit}],total [{unit}]"
+        if args.budget:
+            header += "".join(f",{s.removeprefix('energy_')} since the previous time [{unit}]" for s in STAGES)
+        print(header)
+        previous = 0
+        for k in steps:
+            kinetic, potential = c["kinetic_energy"][k], c["potential_energy"][k] - potential_0
+            line = f"{t[k]:.4f},{kinetic:.3f},{potential:.3f},{kinetic + potential:.3f}"
+            if args.budget:
+                # Row k holds the budget of the step that ended at t[k].
+                line += "".join(f",{c[s][previous + 1:k + 1].sum():.3f}" for s in STAGES)
+            print(line)
+            previous = k
+    if args.output:
+        draw(runs, args.output)
+
+
+def draw(runs, output):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    styles = ["-", "--", ":", "-."]
+    labels = {
+        "energy_explicit": "predictor − free fall",
+        "energy_collision": "collision guard",
+        "energy_pressure": "pressure correction + free fall",
+        "energy_removed": "removed particles",
+    }
+    colours = dict(zip(STAGES, ["tab:blue", "tab:orange", "tab:green", "tab:red"]))
+    for (directory, c, unit), style in zip(runs, styles):
+        name = Path(directory).name
+        for s in STAGES:
+            series = c[s] - c["free_fall"] if s == "energy_explicit" else c[s] + c["free_fall"] if s == "energy_pressure" else c[s]
+            ax.plot(c["time"], np.cumsum(series), style, color=colours[s], label=f"{name}: {labels[s]}")
+        total = c["kinetic_energy"] + c["potential_energy"] - c["potential_energy"][0]
+        ax.plot(c["time"], total, style, color="black", label=f"{name}: kinetic + potential")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(f"running sum [{unit}]")
+    ax.axhline(0.0, color="grey", linewidth=0.5)
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("Energy budget: each stage's change of the fluid's energy, summed over the steps")
+    fig.tight_layout()
+    fig.savefig(output, dpi=120)
+    print(f"wrote {output}")
 
 
 if __name__ == "__main__":

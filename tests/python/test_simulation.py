@@ -11,7 +11,8 @@ from conftest import CASES
 #: diagnostics.csv columns of a 2D run, in order (cmps_core::diagnostics::Diagnostics::columns).
 COLUMNS_2D = [
     "step", "time", "dt", "fluid_particles", "removed_particles", "momentum_x", "momentum_y",
-    "angular_momentum", "kinetic_energy", "max_speed", "surface_particles", "cg_iterations",
+    "angular_momentum", "kinetic_energy", "potential_energy", "energy_explicit", "energy_collision",
+    "energy_pressure", "energy_removed", "max_speed", "surface_particles", "cg_iterations",
     "cg_residual", "wall_seconds",
 ]
 

@@ -7,13 +7,14 @@
 //! rebuilt by every step. A field added to [`Simulation`] that carries state from one step to
 //! the next must be added here (the resume tests of `cmps-cli` compare bits and would fail).
 //!
-//! Layout, version 1, every number little-endian:
+//! Layout, version 2, every number little-endian:
 //!
 //! ```text
 //! magic "CMPSCKPT" | u32 version | u32 dimension D | u64 length, case TOML as run (UTF-8)
 //! f64 time | u64 step count | u64 removed particles | f64 time of the next frame
 //! diagnostics: u64 step | f64 time | f64 dt | u64 fluid | u64 removed
 //!              | u64 m, m × f64 momentum | u64 a, a × f64 angular momentum | f64 kinetic energy
+//!              | f64 potential energy | 4 × f64 energy budget (explicit, collision, pressure, removed)
 //!              | f64 max speed | u64 surface | u64 CG iterations | f64 CG residual | f64 wall seconds
 //! u64 N | N·D f64 position | N·D f64 velocity | N f64 pressure | N f64 number density
 //!       | N u8 kind | N u8 free surface (0 or 1)
@@ -31,7 +32,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::case::Case;
-use crate::diagnostics::Diagnostics;
+use crate::diagnostics::{Diagnostics, EnergyBudget};
 use crate::error::{Error, Result};
 use crate::particles::{Kind, Particles, Vector};
 use crate::step::Simulation;
@@ -39,7 +40,7 @@ use crate::step::Simulation;
 /// The checkpoint's name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 const MAGIC: [u8; 8] = *b"CMPSCKPT";
 /// FNV-1a, 64 bit: offset basis and prime.
 const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
@@ -121,6 +122,8 @@ fn encode<const D: usize>(w: &mut impl Write, s: &Simulation<D>, next_frame: f64
         v.iter().try_for_each(|x| put_f64(w, *x))?;
     }
     put_f64(w, d.kinetic_energy)?;
+    put_f64(w, d.potential_energy)?;
+    d.energy_budget.values().iter().try_for_each(|x| put_f64(w, *x))?;
     put_f64(w, d.max_speed)?;
     put_u64(w, d.surface_particles as u64)?;
     put_u64(w, d.cg_iterations as u64)?;
@@ -222,6 +225,8 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
     let a = r.len(8)?;
     diagnostics.angular_momentum = r.f64s(a)?;
     diagnostics.kinetic_energy = r.f64()?;
+    diagnostics.potential_energy = r.f64()?;
+    diagnostics.energy_budget = EnergyBudget { explicit: r.f64()?, collision: r.f64()?, pressure: r.f64()?, removed: r.f64()? };
     diagnostics.max_speed = r.f64()?;
     diagnostics.surface_particles = r.usize()?;
     diagnostics.cg_iterations = r.usize()?;

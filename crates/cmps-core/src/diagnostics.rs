@@ -42,6 +42,10 @@ pub struct Diagnostics {
     pub angular_momentum: Vec<f64>,
     /// Σ ½ mᵢ|uᵢ|² [J].
     pub kinetic_energy: f64,
+    /// Σ −mᵢ g·rᵢ [J], zero at the origin of coordinates.
+    pub potential_energy: f64,
+    /// Where this step changed the fluid's mechanical energy, stage by stage.
+    pub energy_budget: EnergyBudget,
     pub max_speed: f64,
     pub surface_particles: usize,
     pub cg_iterations: usize,
@@ -59,7 +63,9 @@ impl Diagnostics {
         } else {
             c.push("angular_momentum");
         }
-        c.extend(["kinetic_energy", "max_speed", "surface_particles", "cg_iterations", "cg_residual", "wall_seconds"]);
+        c.extend(["kinetic_energy", "potential_energy"]);
+        c.extend(EnergyBudget::COLUMNS);
+        c.extend(["max_speed", "surface_particles", "cg_iterations", "cg_residual", "wall_seconds"]);
         c
     }
 
@@ -72,8 +78,9 @@ impl Diagnostics {
         let mut v = vec![self.step as f64, self.time, self.dt, self.fluid_particles as f64, self.removed_particles as f64];
         v.extend(&self.momentum);
         v.extend(&self.angular_momentum);
+        v.extend([self.kinetic_energy, self.potential_energy]);
+        v.extend(self.energy_budget.values());
         v.extend([
-            self.kinetic_energy,
             self.max_speed,
             self.surface_particles as f64,
             self.cg_iterations as f64,
@@ -82,6 +89,56 @@ impl Diagnostics {
         ]);
         v
     }
+}
+
+/// The change of the fluid's mechanical energy E = Σ ½ mᵢ|uᵢ|² − mᵢ g·rᵢ across each stage of one
+/// step (crate::step) [J]. The four sum to the step's change of kinetic plus potential energy, so
+/// a run's losses can be traced to the stage that takes them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyBudget {
+    /// Stages 2–3, the predictor: gravity and viscosity. A particle in free fall loses
+    /// ½ m|g|²Δt² per step here (the first-order update r* = rⁿ + u*Δt).
+    pub explicit: f64,
+    /// Stage 4, the collision guard: never positive for a restitution of at most 1.
+    pub collision: f64,
+    /// Stages 5–10, the pressure correction: the work of the pressure, a moving wall's included.
+    pub pressure: f64,
+    /// Stage 11: minus the energy of the particles that left the domain.
+    pub removed: f64,
+}
+
+impl EnergyBudget {
+    /// The budget's columns in `diagnostics.csv`.
+    pub const COLUMNS: [&'static str; 4] = ["energy_explicit", "energy_collision", "energy_pressure", "energy_removed"];
+
+    pub fn values(&self) -> [f64; 4] {
+        [self.explicit, self.collision, self.pressure, self.removed]
+    }
+
+    pub fn total(&self) -> f64 {
+        self.values().iter().sum()
+    }
+}
+
+/// The fluid's mechanical energy Σ ½ mᵢ|uᵢ|² − mᵢ g·rᵢ [J] (potential energy zero at the origin).
+pub fn mechanical_energy<const D: usize>(particles: &Particles<D>, mass: f64, gravity: &Vector<D>) -> f64 {
+    fluid_sum(particles, |x, u| 0.5 * mass * u.norm_squared() - mass * gravity.dot(x))
+}
+
+/// The fluid's potential energy Σ −mᵢ g·rᵢ [J], zero at the origin of coordinates.
+pub fn potential_energy<const D: usize>(particles: &Particles<D>, mass: f64, gravity: &Vector<D>) -> f64 {
+    fluid_sum(particles, |x, _| -mass * gravity.dot(x))
+}
+
+/// Σ f(rᵢ, uᵢ) over the fluid particles, compensated.
+fn fluid_sum<const D: usize>(particles: &Particles<D>, f: impl Fn(&Vector<D>, &Vector<D>) -> f64) -> f64 {
+    let mut sum = CompensatedSum::default();
+    for i in 0..particles.len() {
+        if particles.kind[i] == Kind::Fluid {
+            sum.add(f(&particles.position[i], &particles.velocity[i]));
+        }
+    }
+    sum.value()
 }
 
 /// Linear momentum G, angular momentum H about the origin, and kinetic energy of the fluid.
@@ -210,5 +267,17 @@ mod tests {
         assert_eq!(g, vec![0.0, 0.0]);
         assert_eq!(h, vec![4.0]);
         assert_eq!(e, 2.0);
+    }
+
+    #[test]
+    fn energy_of_a_pair_in_gravity() {
+        let mut p = Particles::<2>::default();
+        p.push(Vector::<2>::new(1.0, 2.0), Vector::<2>::new(3.0, 4.0), Kind::Fluid);
+        p.push(Vector::<2>::new(-1.0, -0.5), Vector::<2>::new(0.0, 0.0), Kind::Fluid);
+        p.push(Vector::<2>::new(0.0, 9.0), Vector::<2>::new(1.0, 1.0), Kind::Wall);
+        let gravity = Vector::<2>::new(0.0, -10.0);
+        // m g y: 2·10·(2 − 0.5) = 30 J; ½ m |u|²: ½·2·25 = 25 J. Walls count for neither.
+        assert_eq!(potential_energy(&p, 2.0, &gravity), 30.0);
+        assert_eq!(mechanical_energy(&p, 2.0, &gravity), 55.0);
     }
 }

@@ -6,7 +6,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::case::{Case, OnFailure, PressureGradientKind, ViscosityKind};
-use crate::diagnostics::{self, Diagnostics};
+use crate::diagnostics::{self, Diagnostics, EnergyBudget};
 use crate::error::{Error, Result};
 use crate::geometry;
 use crate::neighbour::{CellGrid, NeighbourList};
@@ -174,6 +174,9 @@ impl<const D: usize> Simulation<D> {
     pub fn mass(&self) -> f64 {
         self.mass
     }
+    pub fn gravity(&self) -> Vector<D> {
+        self.gravity
+    }
     pub fn space(&self) -> &Space<D> {
         &self.space
     }
@@ -220,6 +223,11 @@ impl<const D: usize> Simulation<D> {
         let Self { particles: p, scratch: s, space, references, .. } = self;
         s.acceleration.resize(n, Vector::<D>::zeros());
         s.velocity_change.resize(n, Vector::<D>::zeros());
+        // The fluid's mechanical energy, marked after each stage for the energy budget.
+        let (mass, gravity) = (self.mass, self.gravity);
+        let energy = |p: &Particles<D>| diagnostics::mechanical_energy(p, mass, &gravity);
+        let mut budget = EnergyBudget::default();
+        let mut mark = energy(p);
 
         // 1. Neighbours at rⁿ.
         s.grid.rebuild(&p.position, space, cutoff);
@@ -238,13 +246,13 @@ impl<const D: usize> Simulation<D> {
             }
         }
         // 3. Predictor: u* = uⁿ + aΔt, r* = rⁿ + u*Δt (walls move with their own velocity).
-        let gravity = self.gravity;
         p.velocity.par_iter_mut().zip(s.acceleration.par_iter()).zip(p.kind.par_iter()).for_each(|((u, a), kind)| {
             if *kind == Kind::Fluid {
                 *u += (a + gravity) * dt;
             }
         });
         p.position.par_iter_mut().zip(p.velocity.par_iter()).for_each(|(x, u)| *x += u * dt);
+        budget.explicit = since(&mut mark, energy(p));
         // 4. Collision guard on the predicted state (pairwise symmetric).
         let m = &self.case.method;
         if m.collision_distance > 0.0 {
@@ -255,6 +263,7 @@ impl<const D: usize> Simulation<D> {
                 p.position[i] += s.velocity_change[i] * dt;
             }
         }
+        budget.collision = since(&mut mark, energy(p));
         for x in p.position.iter_mut() {
             space.wrap(x);
         }
@@ -302,6 +311,7 @@ impl<const D: usize> Simulation<D> {
             *u -= g * scale;
             *x -= g * (scale * dt);
         });
+        budget.pressure = since(&mut mark, energy(p));
         // 11. Particles that left the domain are removed; non-finite values stop the run.
         self.time += dt;
         self.step_count += 1;
@@ -326,8 +336,10 @@ impl<const D: usize> Simulation<D> {
             if p.fluid_count() == 0 {
                 return Err(Error::NoFluidLeft { step: self.step_count, time: self.time });
             }
+            budget.removed = since(&mut mark, energy(p));
         }
         self.last = self.measure(dt, report, started.elapsed().as_secs_f64());
+        self.last.energy_budget = budget;
         Ok(&self.last)
     }
 
@@ -342,6 +354,8 @@ impl<const D: usize> Simulation<D> {
             momentum,
             angular_momentum,
             kinetic_energy,
+            potential_energy: diagnostics::potential_energy(&self.particles, self.mass, &self.gravity),
+            energy_budget: EnergyBudget::default(),
             max_speed: diagnostics::max_speed(&self.particles).0,
             surface_particles: (0..self.particles.len())
                 .filter(|&i| self.particles.kind[i] == Kind::Fluid && self.particles.free_surface[i])
@@ -361,6 +375,13 @@ impl<const D: usize> Simulation<D> {
         }
         Ok(())
     }
+}
+
+/// The change of `mark` to `now`, which becomes the new mark.
+fn since(mark: &mut f64, now: f64) -> f64 {
+    let change = now - *mark;
+    *mark = now;
+    change
 }
 
 /// The collision guard: fluid pairs approaching closer than `distance` exchange the impulse of

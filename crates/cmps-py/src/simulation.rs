@@ -319,6 +319,31 @@ impl StepReport {
     fn kinetic_energy(&self) -> f64 {
         self.row.kinetic_energy
     }
+    /// Potential energy of the fluid, Σ −mᵢ g·rᵢ, zero at the origin [J].
+    #[getter]
+    fn potential_energy(&self) -> f64 {
+        self.row.potential_energy
+    }
+    /// Change of the fluid's kinetic + potential energy in the predictor (gravity, viscosity) [J].
+    #[getter]
+    fn energy_explicit(&self) -> f64 {
+        self.row.energy_budget.explicit
+    }
+    /// Change of the fluid's energy in the collision guard [J].
+    #[getter]
+    fn energy_collision(&self) -> f64 {
+        self.row.energy_budget.collision
+    }
+    /// Change of the fluid's energy in the pressure correction, moving walls' work included [J].
+    #[getter]
+    fn energy_pressure(&self) -> f64 {
+        self.row.energy_budget.pressure
+    }
+    /// Minus the energy of the fluid particles that left the domain in the step [J].
+    #[getter]
+    fn energy_removed(&self) -> f64 {
+        self.row.energy_budget.removed
+    }
     /// Largest fluid speed [m/s].
     #[getter]
     fn max_speed(&self) -> f64 {

@@ -104,6 +104,21 @@ class StepReport:
     def kinetic_energy(self) -> float:
         """Kinetic energy of the fluid [J]."""
     @property
+    def potential_energy(self) -> float:
+        """Potential energy of the fluid, Σ −mᵢ g·rᵢ, zero at the origin [J]."""
+    @property
+    def energy_explicit(self) -> float:
+        """Change of the fluid's kinetic + potential energy in the predictor (gravity, viscosity) [J]."""
+    @property
+    def energy_collision(self) -> float:
+        """Change of the fluid's energy in the collision guard [J]."""
+    @property
+    def energy_pressure(self) -> float:
+        """Change of the fluid's energy in the pressure correction, moving walls' work included [J]."""
+    @property
+    def energy_removed(self) -> float:
+        """Minus the energy of the fluid particles that left the domain in the step [J]."""
+    @property
     def max_speed(self) -> float:
         """Largest fluid speed [m/s]."""
     @property

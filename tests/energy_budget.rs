@@ -1,0 +1,126 @@
+//! The energy budget of diagnostics.csv (`energy_explicit`, `energy_collision`,
+//! `energy_pressure`, `energy_removed`): each stage's change of the fluid's kinetic plus
+//! potential energy, against the analytic energy of the stage where there is one, and against
+//! the step's whole change of energy where there is not.
+
+use cmps_core::case::Case;
+use cmps_core::diagnostics::mechanical_energy;
+use cmps_core::particles::{Kind, Particles, Vector};
+use cmps_core::step::Simulation;
+
+/// Relative to the energies compared: the stages are differences of compensated sums, so only
+/// round-off separates them from the analytic values.
+const ROUND_OFF: f64 = 1e-9;
+/// Steps of the free fall and of the budget check: enough for a falling column to compress and
+/// particles to leave the domain, few enough for a test.
+const STEPS: usize = 60;
+
+/// A case with one fluid box; its particles are replaced by each test.
+fn case(overrides: &[(&str, &str)]) -> Case {
+    let text = r#"
+        schema_version = 1
+        [domain]
+        dimension = 2
+        min = [-1.0, -1.0]
+        max = [1.0, 1.0]
+        [particles]
+        spacing = 0.01
+        [[fluid.region]]
+        shape = "box"
+        min = [0.0, 0.0]
+        max = [0.02, 0.02]
+        [time]
+        end = 1.0
+        dt_max = 1.0e-3
+    "#;
+    let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    Case::from_toml_str_with_overrides(text, &overrides).expect("valid case")
+}
+
+fn with_particles(case: &Case, particles: &[([f64; 2], [f64; 2])]) -> Simulation<2> {
+    let mut sim = Simulation::<2>::new(case).expect("simulation");
+    let mut p = Particles::<2>::default();
+    for (x, u) in particles {
+        p.push(Vector::<2>::from(*x), Vector::<2>::from(*u), Kind::Fluid);
+    }
+    sim.particles = p;
+    sim
+}
+
+/// A lone particle falls freely: no neighbour, no pressure. The predictor u* = uⁿ + gΔt,
+/// r* = rⁿ + u*Δt changes ½m|u|² + m|g|y by −½ m|g|²Δt² in every step, exactly.
+#[test]
+fn free_fall_loses_half_m_g2_dt2_per_step_in_the_predictor() {
+    let case = case(&[("fluid.gravity", "[0.0, -9.81]")]);
+    let mut sim = with_particles(&case, &[([0.0, 0.0], [0.3, 0.0])]);
+    let m = sim.mass();
+    for _ in 0..STEPS {
+        let row = sim.step().expect("step").clone();
+        let expected = -0.5 * m * 9.81 * 9.81 * row.dt * row.dt;
+        let b = row.energy_budget;
+        assert!((b.explicit - expected).abs() <= ROUND_OFF * expected.abs(), "step {}: {} vs {expected}", row.step, b.explicit);
+        assert_eq!((b.collision, b.pressure, b.removed), (0.0, 0.0, 0.0), "step {}", row.step);
+    }
+}
+
+/// Two fluid particles closer than the collision distance meet head on at relative speed v.
+/// The guard's impulse leaves them separating at e·v, so the pair loses its reduced mass's share
+/// ½ (m/2) v² (1 − e²). Alone they are both on the free surface: no pressure.
+#[test]
+fn head_on_collision_loses_the_inelastic_share_of_the_relative_energy() {
+    let restitution = 0.2;
+    let case = case(&[
+        ("fluid.gravity", "[0.0, 0.0]"),
+        ("method.viscosity", "\"none\""),
+        ("method.collision_distance", "0.5"),
+        ("method.collision_restitution", &restitution.to_string()),
+    ]);
+    let (v, l0) = (0.4, 0.01);
+    // 0.3 l0 apart, approaching at 2v: after the first predictor they are 0.3 l0 − 2vΔt = 0.22 l0.
+    let mut sim = with_particles(&case, &[([0.0, 0.0], [v, 0.0]), ([0.3 * l0, 0.0], [-v, 0.0])]);
+    let m = sim.mass();
+    let b = sim.step().expect("step").energy_budget;
+    let expected = -0.5 * (m / 2.0) * (2.0 * v) * (2.0 * v) * (1.0 - restitution * restitution);
+    assert!((b.collision - expected).abs() <= ROUND_OFF * expected.abs(), "{} vs {expected}", b.collision);
+    assert_eq!((b.explicit, b.pressure, b.removed), (0.0, 0.0, 0.0));
+    let separating = sim.particles.velocity[1][0] - sim.particles.velocity[0][0];
+    assert!((separating - restitution * 2.0 * v).abs() <= ROUND_OFF * v, "separating at {separating}");
+}
+
+/// A jittered drop thrown at the domain's edge while it is squeezed: the pressure works, the
+/// guard acts on the jittered pairs, and particles leave through the side. Every step the four
+/// stages must add up to the change of kinetic plus potential energy that the step made.
+#[test]
+fn the_stages_add_up_to_each_steps_change_of_energy() {
+    let case = case(&[
+        ("fluid.gravity", "[0.0, -9.81]"),
+        ("domain.max", "[0.11, 0.3]"),
+        (
+            "fluid.region",
+            r#"[{ shape = "circle", center = [0.05, 0.05], radius = 0.05, jitter = 0.3, jitter_seed = 1, velocity = [1.0, 1.0], velocity_gradient = [[-20.0, 0.0], [0.0, -20.0]] }]"#,
+        ),
+    ]);
+    let mut sim = Simulation::<2>::new(&case).expect("simulation");
+    let (m, g) = (sim.mass(), sim.gravity());
+    let mut energy = mechanical_energy(&sim.particles, m, &g);
+    let (mut removed, mut collision, mut pressure) = (0.0, 0.0, 0.0);
+    for _ in 0..STEPS {
+        let row = sim.step().expect("step").clone();
+        let now = mechanical_energy(&sim.particles, m, &g);
+        let b = row.energy_budget;
+        let scale = b.values().iter().map(|x| x.abs()).sum::<f64>() + row.potential_energy.abs();
+        assert!((row.kinetic_energy + row.potential_energy - now).abs() <= ROUND_OFF * scale, "step {}: the row's energies", row.step);
+        assert!(
+            (b.total() - (now - energy)).abs() <= ROUND_OFF * scale,
+            "step {}: stages {:?} sum to {}, the energy changed by {}",
+            row.step,
+            b,
+            b.total(),
+            now - energy
+        );
+        assert!(b.collision <= 0.0, "step {}: the guard gave energy", row.step);
+        (removed, collision, pressure) = (removed + b.removed.abs(), collision + b.collision, pressure + b.pressure.abs());
+        energy = now;
+    }
+    assert!(removed > 0.0 && collision < 0.0 && pressure > 0.0, "the test must exercise every stage: {removed}, {collision}, {pressure}");
+}
