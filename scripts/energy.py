@@ -3,9 +3,10 @@
 initial state, and their sum, per unit width in 2D [J/m] (per case in 3D [J]). Once no wall does
 work on the fluid (a wavemaker has stopped), the sum can only fall: its loss is the dissipation.
 
-With --budget, it also sums the energy budget's columns between the times (or over the run):
-how much each stage of the step (predictor, collision guard, pressure correction, removal) changed
-the energy. With -o FILE.png, it draws the running sums of the stages against time, the predictor's
+With --budget, it also sums the energy budget's columns from the previous time to each time: how
+much each stage of the step (predictor, collision guard, pressure correction, removal) changed the
+energy, and the free fall's share −½ m|g|²Δt² per fluid particle and step, which the predictor
+takes and the pressure correction gives back when the water is at rest. With -o FILE.png, it draws the running sums of the stages against time, the predictor's
 drawn as its deviation from −½ m|g|²Δt² per fluid particle (the free fall's, which the pressure
 correction returns).
 
@@ -57,15 +58,15 @@ def main():
         print(f"# {directory}")
         header = f"time [s],kinetic [{unit}],potential [{unit}],total [{unit}]"
         if args.budget:
-            header += "".join(f",{s.removeprefix('energy_')} since the previous time [{unit}]" for s in STAGES)
+            header += "".join(f",{s.removeprefix('energy_')} [{unit}]" for s in (*STAGES, "free_fall"))
         print(header)
         previous = 0
         for k in steps:
             kinetic, potential = c["kinetic_energy"][k], c["potential_energy"][k] - potential_0
-            line = f"{t[k]:.4f},{kinetic:.3f},{potential:.3f},{kinetic + potential:.3f}"
+            line = f"{t[k]:.4f},{kinetic:.6f},{potential:.6f},{kinetic + potential:.6f}"
             if args.budget:
                 # Row k holds the budget of the step that ended at t[k].
-                line += "".join(f",{c[s][previous + 1:k + 1].sum():.3f}" for s in STAGES)
+                line += "".join(f",{c[s][previous + 1:k + 1].sum():.6f}" for s in (*STAGES, "free_fall"))
             print(line)
             previous = k
     if args.output:
