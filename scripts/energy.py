@@ -10,7 +10,7 @@ takes and the pressure correction gives back when the water is at rest. With -o 
 drawn as its deviation from −½ m|g|²Δt² per fluid particle (the free fall's, which the pressure
 correction returns).
 
-Usage: python scripts/energy.py DIR [DIR ...] [--times 2.5,3,4] [--budget] [-o budget.png]
+Usage: python scripts/energy.py DIR [DIR ...] [--times 2.5,3,4] [--budget] [-o budget.png [--since T]]
                                                  (default times: every 0.1 s)
 """
 
@@ -48,6 +48,7 @@ def main():
     parser.add_argument("--times", help="comma-separated times [s]; the nearest step of each is used")
     parser.add_argument("--budget", action="store_true", help="also sum each stage of the budget between the times")
     parser.add_argument("-o", "--output", help="PNG of the budget's running sums against time")
+    parser.add_argument("--since", type=float, default=0.0, help="start the picture's running sums at this time [s]")
     args = parser.parse_args()
     runs = [(d, *read_run(parser, d)) for d in args.dirs]
     for directory, c, unit in runs:
@@ -70,10 +71,10 @@ def main():
             print(line)
             previous = k
     if args.output:
-        draw(runs, args.output)
+        draw(runs, args.output, args.since)
 
 
-def draw(runs, output):
+def draw(runs, output, since):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -90,13 +91,16 @@ def draw(runs, output):
     colours = dict(zip(STAGES, ["tab:blue", "tab:orange", "tab:green", "tab:red"]))
     for (directory, c, unit), style in zip(runs, styles):
         name = Path(directory).name
+        after = c["time"] > since
+        t = c["time"][after]
         for s in STAGES:
             series = c[s] - c["free_fall"] if s == "energy_explicit" else c[s] + c["free_fall"] if s == "energy_pressure" else c[s]
-            ax.plot(c["time"], np.cumsum(series), style, color=colours[s], label=f"{name}: {labels[s]}")
-        total = c["kinetic_energy"] + c["potential_energy"] - c["potential_energy"][0]
-        ax.plot(c["time"], total, style, color="black", label=f"{name}: kinetic + potential")
+            ax.plot(t, np.cumsum(series[after]), style, color=colours[s], label=f"{name}: {labels[s]}")
+        total = c["kinetic_energy"] + c["potential_energy"]
+        start = int(np.argmax(after)) - 1
+        ax.plot(t, total[after] - total[max(start, 0)], style, color="black", label=f"{name}: kinetic + potential")
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"running sum [{unit}]")
+    ax.set_ylabel(f"change since t = {since:g} s [{unit}]")
     ax.axhline(0.0, color="grey", linewidth=0.5)
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("Energy budget: each stage's change of the fluid's energy, summed over the steps")
