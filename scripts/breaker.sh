@@ -4,7 +4,8 @@
 # beach, and draws a snapshot montage at matched times (Figs. 3 and 4).
 # Usage: bash scripts/breaker.sh [CASE] [OUT_DIR] [extra cmps run options, e.g. --set particles.spacing=0.015]
 # The montage's times and window suit H0/h0 = 0.40 at l0 = 0.01 m; set BREAKER_TIMES=T1,T2,... and
-# BREAKER_WINDOW=XMIN,XMAX,YMIN,YMAX for others (0.30: 4.98,5.1,5.2,5.3,5.4 and 6.7,7.9,0.24,0.42).
+# BREAKER_WINDOW=XMIN,XMAX,YMIN,YMAX for others (0.30 at its l0 = 0.0075 m: 4.92,5.0,5.06,5.12,5.2
+# and 6.75,7.55,0.27,0.39).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 . "$root/scripts/setup.sh"
