@@ -172,11 +172,12 @@ pub fn momentum<const D: usize>(particles: &Particles<D>, mass: f64) -> (Vec<f64
     (g, h, energy.value())
 }
 
-/// Largest fluid speed and the particle that has it (0 if there is none).
-pub fn max_speed<const D: usize>(particles: &Particles<D>) -> (f64, usize) {
+/// Largest speed among the particles whose kind `counts`, and the particle that has it (0 if
+/// none counts).
+pub fn max_speed<const D: usize>(particles: &Particles<D>, counts: impl Fn(Kind) -> bool) -> (f64, usize) {
     let mut best = (0.0, 0);
     for i in 0..particles.len() {
-        if particles.kind[i] == Kind::Fluid {
+        if counts(particles.kind[i]) {
             let s = particles.velocity[i].norm();
             if s > best.0 {
                 best = (s, i);

@@ -189,9 +189,7 @@ impl<const D: usize> Simulation<D> {
     fn time_step(&self) -> Result<f64> {
         let t = &self.case.time;
         // Every particle that moves counts, walls too (a wavemaker must not jump a spacing).
-        let (max_speed, particle) = (0..self.particles.len())
-            .map(|i| (self.particles.velocity[i].norm(), i))
-            .fold((0.0, 0), |best, s| if s.0 > best.0 { s } else { best });
+        let (max_speed, particle) = diagnostics::max_speed(&self.particles, |_| true);
         let mut dt = t.dt_max;
         if max_speed > 0.0 {
             dt = dt.min(t.courant * self.l0 / max_speed);
@@ -356,7 +354,7 @@ impl<const D: usize> Simulation<D> {
             kinetic_energy,
             potential_energy: diagnostics::potential_energy(&self.particles, self.mass, &self.gravity),
             energy_budget: EnergyBudget::default(),
-            max_speed: diagnostics::max_speed(&self.particles).0,
+            max_speed: diagnostics::max_speed(&self.particles, |kind| kind == Kind::Fluid).0,
             surface_particles: (0..self.particles.len())
                 .filter(|&i| self.particles.kind[i] == Kind::Fluid && self.particles.free_surface[i])
                 .count(),

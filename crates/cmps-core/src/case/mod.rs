@@ -318,7 +318,7 @@ impl Validator {
                 Some(_) => {}
             }
             if case.fluid.gravity.iter().all(|g| *g == 0.0) {
-                self.problem(format!("{key}"), "a solitary-wave paddle needs gravity (its celerity is √(g(h + H)))");
+                self.problem(key.clone(), "a solitary-wave paddle needs gravity (its celerity is √(g(h + H)))");
             }
         }
         for (n, x) in case.output.gauges.iter().enumerate() {
