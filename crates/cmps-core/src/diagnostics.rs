@@ -93,7 +93,8 @@ impl Diagnostics {
 
 /// The change of the fluid's mechanical energy E = Σ ½ mᵢ|uᵢ|² − mᵢ g·rᵢ across each stage of one
 /// step (crate::step) [J]. The four sum to the step's change of kinetic plus potential energy, so
-/// a run's losses can be traced to the stage that takes them.
+/// a run's losses can be traced to the stage that takes them. (Along a periodic axis parallel
+/// to gravity the potential energy jumps when a particle wraps; no stage counts that jump.)
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EnergyBudget {
     /// Stages 2–3, the predictor: gravity and viscosity. A particle in free fall loses
