@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import cmps
-from conftest import CASES
+from conftest import CASES, DAM_BREAK_SPACING
 
 #: diagnostics.csv columns of a 2D run, in order (cmps_core::diagnostics::Diagnostics::columns).
 COLUMNS_2D = [
@@ -53,6 +53,12 @@ def test_step_reports_and_clock(dam_break_case):
     assert len(report.momentum) == 2 and len(report.angular_momentum) == 1
     assert report.momentum[1] < 0  # falling under gravity
     assert report.to_dict() == sim.diagnostics()
+    # The potential energy from the positions, as a user would compute it (ρ = 1000, g = 9.81).
+    fluid = sim.kind == cmps.KIND_FLUID
+    mass = 1000.0 * DAM_BREAK_SPACING**2
+    assert report.potential_energy == pytest.approx(mass * 9.81 * sim.positions[fluid, 1].sum(), rel=1e-12)
+    for name in ("potential_energy", "energy_explicit", "energy_collision", "energy_pressure", "energy_removed"):
+        assert getattr(report, name) == sim.diagnostics()[name], name
 
 
 def test_diagnostics_keys_are_the_csv_columns(drop_case):
