@@ -226,10 +226,14 @@ pub fn tick_labels((lo, hi): (f64, f64)) -> Vec<(f64, String)> {
         }
     };
     // The ends show one digit more than the ticks, and at least three significant ones, unless
-    // they are round values themselves.
+    // they are round values themselves or negligible against a tick step (a speed's minimum of
+    // 2e-5 m/s on a bar in steps of 0.5 is written 0.00, not 0.0000216).
     let end = |v: f64| {
         if ((v / step).round() - v / step).abs() < ROUND_END {
             return format(v, decimals);
+        }
+        if v.abs() < NEGLIGIBLE_END * step {
+            return format(v, decimals + 1);
         }
         let significant = if v == 0.0 { 0.0 } else { 2.0 - v.abs().log10().floor() };
         format(v, (decimals + 1).max(significant.max(0.0) as usize))
@@ -247,6 +251,10 @@ pub fn tick_labels((lo, hi): (f64, f64)) -> Vec<(f64, String)> {
     labels.push((hi, end(hi)));
     labels
 }
+
+/// An end of the range smaller than this many tick steps is written with the ticks' digits
+/// plus one.
+const NEGLIGIBLE_END: f64 = 0.01;
 
 /// How close (in steps) an end of the range must be to a multiple of the tick step to be written
 /// like a tick.
@@ -282,6 +290,8 @@ mod tests {
         assert_eq!(labels, ["-0.250", "0.0", "0.2", "0.4", "0.6", "0.8", "1.0"]);
         let labels: Vec<String> = tick_labels((0.0342, 3.833)).into_iter().map(|(_, s)| s).collect();
         assert_eq!(labels, ["0.0342", "1", "2", "3", "3.83"]);
+        let labels: Vec<String> = tick_labels((2.157e-5, 2.354)).into_iter().map(|(_, s)| s).collect();
+        assert_eq!(labels, ["0.00", "0.5", "1.0", "1.5", "2.0", "2.35"]);
     }
 
     #[test]
