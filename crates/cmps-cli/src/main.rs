@@ -12,6 +12,20 @@ use cmps_core::run::{AnySimulation, Run};
 use cmps_core::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// Prints a line to standard output. If the reader has gone (`cmps render … | head -1`), the
+/// program ends quietly with success, as other command-line tools do, instead of panicking.
+/// Every line printed comes after the command's files are written and closed.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        if let Err(e) = writeln!(std::io::stdout().lock(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+        }
+    }};
+}
+
 mod interrupt;
 mod render;
 
@@ -188,14 +202,14 @@ impl Source<'_> {
 
 fn breaking(dir: &Path) -> Result<(), Failure> {
     let rows = cmps_core::run::remeasure_breaking(dir)?;
-    println!("{}: {rows} frames measured", dir.join("breaking.csv").display());
+    say!("{}: {rows} frames measured", dir.join("breaking.csv").display());
     Ok(())
 }
 
 fn gauges(dir: &Path, at: &[f64], output: Option<PathBuf>) -> Result<(), Failure> {
     let path = output.unwrap_or_else(|| dir.join("gauges_frames.csv"));
     let rows = cmps_core::run::remeasure_gauges(dir, at, &path)?;
-    println!("{}: {} gauges on {rows} frames", path.display(), at.len());
+    say!("{}: {} gauges on {rows} frames", path.display(), at.len());
     Ok(())
 }
 
@@ -205,7 +219,7 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), Failure> {
     let source = Source { path, text: &text, overrides: &overrides };
     let case = source.case()?;
     let particles = cmps_core::run::AnySimulation::new(&case).map_err(|e| source.error(e))?.particle_count();
-    println!(
+    say!(
         "{}: ok ({}D, {particles} particles, l0 = {} m, end = {} s)",
         path.display(),
         case.domain.dimension,

@@ -183,14 +183,14 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
     canvas.write_png(&args.output)?;
 
     let [xmin, xmax, ymin, ymax] = window;
-    println!(
+    say!(
         "wrote {} ({} x {} px, {rows} x {columns} panels)",
         args.output.display(),
         canvas.width(),
         canvas.height()
     );
     for (k, (panel, plot)) in picture.panels.iter().zip(&plots).enumerate() {
-        println!(
+        say!(
             "panel {} {}: {} frame {} at t = {} s, {} particles; \
              window [{xmin}, {xmax}] x [{ymin}, {ymax}] m at pixels [{}, {}) x [{}, {})",
             k / columns + 1,
@@ -207,7 +207,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
     }
     if args.color != Quantity::Kind {
         let (lo, hi) = range;
-        println!("{} from {lo} to {hi} {} ({range_source})", args.color.caption(), args.color.unit());
+        say!("{} from {lo} to {hi} {} ({range_source})", args.color.caption(), args.color.unit());
     }
     Ok(())
 }

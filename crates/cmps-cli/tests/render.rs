@@ -328,3 +328,23 @@ fn a_3d_run_is_refused() {
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr(&output).contains("2D runs only"), "{}", stderr(&output));
 }
+
+/// `cmps render … | head -1`: the reader closes the pipe before the summary lines are printed.
+/// The picture is written, and the command ends with success and no panic.
+#[test]
+fn a_closed_standard_output_ends_quietly() {
+    let dir = tiny_run();
+    let png = dir.join("closed_stdout.png");
+    let mut child = cmps()
+        .arg("render")
+        .args([dir.to_str().unwrap(), "--time", "0.01", "-o", png.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    assert!(output.status.success(), "exit {:?}: {}", output.status.code(), stderr(&output));
+    assert!(!stderr(&output).contains("panicked"), "{}", stderr(&output));
+    assert!(Image::read(&png).width > 0);
+}
