@@ -3,7 +3,7 @@
 # times, plots the jet-tip trajectory and jet length (Figs. 5 and 6), the wave's height along the
 # beach, and draws a snapshot montage at matched times (Figs. 3 and 4).
 # Usage: bash scripts/breaker.sh [CASE] [OUT_DIR] [extra cmps run options, e.g. --set particles.spacing=0.015]
-# The montage's times and window suit H0/h0 = 0.40 at l0 = 0.01 m; set BREAKER_TIMES=T1,T2,... and
+# The montage's times and window suit H0/h0 = 0.40 at its l0 = 0.0075 m; set BREAKER_TIMES=T1,T2,... and
 # BREAKER_WINDOW=XMIN,XMAX,YMIN,YMAX for others (0.30 at its l0 = 0.0075 m: 4.92,5.0,5.06,5.12,5.2
 # and 6.75,7.55,0.27,0.39).
 set -euo pipefail
@@ -25,4 +25,4 @@ for run in mps cmps cmps-sbv; do
 done
 python scripts/plot_shoaling.py -o "$out/shoaling.png" --beach 3.0,0.0667 "${runs[@]}"
 "$bin" render --grid "$out/mps,$out/cmps,$out/cmps-sbv" --labels MPS,CMPS,CMPS-SBV \
-  --times "${BREAKER_TIMES:-4.34,4.5,4.6,4.7,4.78}" --color speed --window "${BREAKER_WINDOW:-6.55,7.35,0.27,0.43}" -o "$out/montage.png"
+  --times "${BREAKER_TIMES:-4.38,4.5,4.6,4.68,4.76}" --color speed --window "${BREAKER_WINDOW:-6.65,7.55,0.27,0.43}" -o "$out/montage.png"
