@@ -30,13 +30,17 @@ def read_run(parser, directory):
         parser.error(f"{path} is missing: is {directory} the output directory of `cmps run`?")
     with path.open() as f:
         rows = list(csv.DictReader(f))
-    if not rows or "potential_energy" not in rows[0]:
+    if not rows:
+        parser.error(f"{path} has no rows yet")
+    if "potential_energy" not in rows[0]:
         parser.error(f"{path} has no energy budget columns: it was written by a cmps older than them; rerun the case")
     columns = {name: np.array([float(r[name]) for r in rows]) for name in rows[0]}
     case = tomllib.loads((Path(directory) / "case.toml").read_text())
     dimension = case["domain"]["dimension"]
     mass = case["fluid"].get("density", 1000.0) * case["particles"]["spacing"] ** dimension
-    g2 = sum(x * x for x in case["fluid"]["gravity"])
+    # cmps's potential energy leaves out gravity along periodic axes (its work there is kinetic).
+    periodic = {"xyz".index(a) for a in case["domain"].get("periodic", [])}
+    g2 = sum(x * x for k, x in enumerate(case["fluid"]["gravity"]) if k not in periodic)
     # The free fall's share of the predictor, to draw the rest of it.
     columns["free_fall"] = -0.5 * mass * g2 * columns["dt"] ** 2 * columns["fluid_particles"]
     return columns, ("J/m" if dimension == 2 else "J")
@@ -50,10 +54,14 @@ def main():
     parser.add_argument("-o", "--output", help="PNG of the budget's running sums against time")
     parser.add_argument("--since", type=float, default=0.0, help="start the picture's running sums at this time [s]")
     args = parser.parse_args()
+    try:
+        wanted_times = [float(w) for w in args.times.split(",")] if args.times else None
+    except ValueError:
+        parser.error(f"--times {args.times}: give comma-separated times in seconds, e.g. 2.5,4.0")
     runs = [(d, *read_run(parser, d)) for d in args.dirs]
     for directory, c, unit in runs:
         t = c["time"]
-        wanted = [float(w) for w in args.times.split(",")] if args.times else np.arange(0.0, t[-1] + 1e-9, 0.1)
+        wanted = wanted_times if wanted_times else np.arange(0.0, t[-1] + 1e-9, 0.1)
         steps = sorted({int(np.abs(t - w).argmin()) for w in wanted})
         potential_0 = c["potential_energy"][0]
         print(f"# {directory}")

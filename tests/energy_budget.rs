@@ -11,8 +11,11 @@ use cmps_core::step::Simulation;
 /// Relative to the energies compared: the stages are differences of compensated sums, so only
 /// round-off separates them from the analytic values.
 const ROUND_OFF: f64 = 1e-9;
-/// Steps of the free fall and of the budget check: enough for a falling column to compress and
-/// particles to leave the domain, few enough for a test.
+/// A wrapping step's pressure work is the squeezed drop's, a small part of the jump that
+/// gravity along the periodic axis would give one wrapping particle (measured: 0.04).
+const WRAP_JUMP_SHARE: f64 = 0.5;
+/// Steps of the free fall and of the budget checks: enough for the thrown drop to compress and
+/// to reach the domain's edge, few enough for a test.
 const STEPS: usize = 60;
 
 /// A case with one fluid box; its particles are replaced by each test.
@@ -87,24 +90,30 @@ fn head_on_collision_loses_the_inelastic_share_of_the_relative_energy() {
     assert!((separating - restitution * 2.0 * v).abs() <= ROUND_OFF * v, "separating at {separating}");
 }
 
-/// A jittered drop thrown at the domain's edge while it is squeezed: the pressure works, the
-/// guard acts on the jittered pairs, and particles leave through the side. Every step the four
-/// stages must add up to the change of kinetic plus potential energy that the step made.
-#[test]
-fn the_stages_add_up_to_each_steps_change_of_energy() {
-    let case = case(&[
-        ("fluid.gravity", "[0.0, -9.81]"),
-        ("domain.max", "[0.11, 0.3]"),
-        (
-            "fluid.region",
-            r#"[{ shape = "circle", center = [0.05, 0.05], radius = 0.05, jitter = 0.3, jitter_seed = 1, velocity = [1.0, 1.0], velocity_gradient = [[-20.0, 0.0], [0.0, -20.0]] }]"#,
-        ),
-    ]);
-    let mut sim = Simulation::<2>::new(&case).expect("simulation");
-    let (m, g) = (sim.mass(), sim.gravity());
+/// A jittered drop, squeezed, thrown at the domain's right edge.
+const THROWN_DROP: &str = r#"[{ shape = "circle", center = [0.05, 0.05], radius = 0.05, jitter = 0.3, jitter_seed = 1, velocity = [1.0, 1.0], velocity_gradient = [[-20.0, 0.0], [0.0, -20.0]] }]"#;
+
+/// What a run of [`stages_add_up`] exercised.
+struct Exercised {
+    removed: f64,
+    collision: f64,
+    pressure: f64,
+    wrapped: usize,
+    /// Largest |energy_pressure| of a step in which particles wrapped, over the potential jump
+    /// m g_x·(period) × (particles wrapped) that gravity along the periodic axis would give.
+    pressure_over_jump: f64,
+}
+
+/// Every step the four stages must add up to the change of kinetic plus potential energy that
+/// the step made, and the row's energies must be the particles'.
+fn stages_add_up(case: &Case) -> Exercised {
+    let mut sim = Simulation::<2>::new(case).expect("simulation");
+    let (m, g) = (sim.mass(), sim.potential_gravity());
+    let width = case.domain.max[0] - case.domain.min[0];
     let mut energy = mechanical_energy(&sim.particles, m, &g);
-    let (mut removed, mut collision, mut pressure) = (0.0, 0.0, 0.0);
+    let mut seen = Exercised { removed: 0.0, collision: 0.0, pressure: 0.0, wrapped: 0, pressure_over_jump: 0.0 };
     for _ in 0..STEPS {
+        let before: Vec<f64> = sim.particles.position.iter().map(|x| x[0]).collect();
         let row = sim.step().expect("step").clone();
         let now = mechanical_energy(&sim.particles, m, &g);
         let b = row.energy_budget;
@@ -118,9 +127,42 @@ fn the_stages_add_up_to_each_steps_change_of_energy() {
             b.total(),
             now - energy
         );
-        assert!(b.collision <= 0.0, "step {}: the guard gave energy", row.step);
-        (removed, collision, pressure) = (removed + b.removed.abs(), collision + b.collision, pressure + b.pressure.abs());
+        if sim.particles.len() == before.len() {
+            let wrapped = before.iter().zip(&sim.particles.position).filter(|(a, x)| (x[0] - **a).abs() > 0.5 * width).count();
+            if wrapped > 0 {
+                let jump = m * case.fluid.gravity[0].abs() * width * wrapped as f64;
+                seen.pressure_over_jump = seen.pressure_over_jump.max(b.pressure.abs() / jump);
+            }
+            seen.wrapped += wrapped;
+        }
+        seen.removed += b.removed.abs();
+        seen.collision += b.collision.abs();
+        seen.pressure += b.pressure.abs();
         energy = now;
     }
-    assert!(removed > 0.0 && collision < 0.0 && pressure > 0.0, "the test must exercise every stage: {removed}, {collision}, {pressure}");
+    seen
+}
+
+/// The drop leaves through the side: the pressure works, the guard acts on the jittered pairs,
+/// and particles are removed.
+#[test]
+fn the_stages_add_up_to_each_steps_change_of_energy() {
+    let case = case(&[("fluid.gravity", "[0.0, -9.81]"), ("domain.max", "[0.11, 0.3]"), ("fluid.region", THROWN_DROP)]);
+    let seen = stages_add_up(&case);
+    assert!(seen.removed > 0.0 && seen.collision > 0.0 && seen.pressure > 0.0, "every stage must act");
+}
+
+/// Periodic in x with a body force along x (a driven channel's): particles wrap, and the
+/// potential energy leaves that axis out, so the wraps change nothing and the stages still add up.
+#[test]
+fn the_stages_add_up_across_a_periodic_axis_along_the_body_force() {
+    let case = case(&[
+        ("fluid.gravity", "[5.0, -9.81]"),
+        ("domain.max", "[0.11, 1.0]"),
+        ("domain.periodic", r#"["x"]"#),
+        ("fluid.region", THROWN_DROP),
+    ]);
+    let seen = stages_add_up(&case);
+    assert!(seen.wrapped > 0 && seen.pressure > 0.0, "particles must wrap: {}", seen.wrapped);
+    assert!(seen.pressure_over_jump < WRAP_JUMP_SHARE, "a wrap's potential jump in the pressure stage: {}", seen.pressure_over_jump);
 }

@@ -17,6 +17,10 @@ COLUMNS_2D = [
 ]
 
 
+#: numpy's pairwise sum against cmps's compensated one, over ~800 particles.
+SUM_ROUND_OFF = 1e-12
+
+
 def test_kind_constants():
     assert (cmps.KIND_FLUID, cmps.KIND_WALL, cmps.KIND_DUMMY) == (0, 1, 2)
 
@@ -56,7 +60,7 @@ def test_step_reports_and_clock(dam_break_case):
     # The potential energy from the positions, as a user would compute it (ρ = 1000, g = 9.81).
     fluid = sim.kind == cmps.KIND_FLUID
     mass = 1000.0 * DAM_BREAK_SPACING**2
-    assert report.potential_energy == pytest.approx(mass * 9.81 * sim.positions[fluid, 1].sum(), rel=1e-12)
+    assert report.potential_energy == pytest.approx(mass * 9.81 * sim.positions[fluid, 1].sum(), rel=SUM_ROUND_OFF)
     for name in ("potential_energy", "energy_explicit", "energy_collision", "energy_pressure", "energy_removed"):
         assert getattr(report, name) == sim.diagnostics()[name], name
 

@@ -13,8 +13,9 @@ use cmps_core::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// Prints a line to standard output. If the reader has gone (`cmps render … | head -1`), the
-/// program ends quietly with success, as other command-line tools do, instead of panicking.
-/// Every line printed comes after the command's files are written and closed.
+/// program ends quietly with success, as other command-line tools do, instead of panicking; any
+/// other failure to write (a full disk) is an error, exit 1. Every line printed comes after the
+/// command's files are written and closed.
 macro_rules! say {
     ($($arg:tt)*) => {{
         use std::io::Write;
@@ -22,6 +23,8 @@ macro_rules! say {
             if e.kind() == std::io::ErrorKind::BrokenPipe {
                 std::process::exit(0);
             }
+            eprintln!("error: writing to standard output: {e}");
+            std::process::exit(i32::from(crate::RUN_FAILED));
         }
     }};
 }

@@ -42,7 +42,8 @@ pub struct Diagnostics {
     pub angular_momentum: Vec<f64>,
     /// Σ ½ mᵢ|uᵢ|² [J].
     pub kinetic_energy: f64,
-    /// Σ −mᵢ g·rᵢ [J], zero at the origin of coordinates.
+    /// Σ −mᵢ g·rᵢ [J], zero at the origin of coordinates, with g's components along periodic
+    /// axes left out ([`crate::step::Simulation::potential_gravity`]).
     pub potential_energy: f64,
     /// Where this step changed the fluid's mechanical energy, stage by stage.
     pub energy_budget: EnergyBudget,
@@ -93,14 +94,16 @@ impl Diagnostics {
 
 /// The change of the fluid's mechanical energy E = Σ ½ mᵢ|uᵢ|² − mᵢ g·rᵢ across each stage of one
 /// step (crate::step) [J]. The four sum to the step's change of kinetic plus potential energy, so
-/// a run's losses can be traced to the stage that takes them. (Along a periodic axis parallel
-/// to gravity the potential energy jumps when a particle wraps; no stage counts that jump.)
+/// a run's losses can be traced to the stage that takes them. The potential energy leaves out
+/// gravity's components along periodic axes, so a particle that wraps changes nothing.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EnergyBudget {
     /// Stages 2–3, the predictor: gravity and viscosity. A particle in free fall loses
     /// ½ m|g|²Δt² per step here (the first-order update r* = rⁿ + u*Δt).
     pub explicit: f64,
-    /// Stage 4, the collision guard: never positive for a restitution of at most 1.
+    /// Stage 4, the collision guard. A fluid pair in a single contact loses energy (restitution
+    /// at most 1); against a moving wall, or through the position nudge under gravity, the guard
+    /// can also give energy.
     pub collision: f64,
     /// Stages 5–10, the pressure correction: the work of the pressure, a moving wall's included.
     pub pressure: f64,

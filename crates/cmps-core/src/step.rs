@@ -177,6 +177,12 @@ impl<const D: usize> Simulation<D> {
     pub fn gravity(&self) -> Vector<D> {
         self.gravity
     }
+    /// The gravity of the potential energy: its components along the bounded axes. Along a
+    /// periodic axis a particle that wraps would make the potential jump; there the body force's
+    /// work is kinetic energy gained in the predictor (a driven periodic channel).
+    pub fn potential_gravity(&self) -> Vector<D> {
+        Vector::<D>::from_fn(|k, _| if self.space.periodic[k] { 0.0 } else { self.gravity[k] })
+    }
     pub fn space(&self) -> &Space<D> {
         &self.space
     }
@@ -218,12 +224,13 @@ impl<const D: usize> Simulation<D> {
         let dt = self.time_step()?;
         let n = self.particles.len();
         let cutoff = self.case.largest_radius();
+        let potential_gravity = self.potential_gravity();
         let Self { particles: p, scratch: s, space, references, .. } = self;
         s.acceleration.resize(n, Vector::<D>::zeros());
         s.velocity_change.resize(n, Vector::<D>::zeros());
         // The fluid's mechanical energy, marked after each stage for the energy budget.
         let (mass, gravity) = (self.mass, self.gravity);
-        let energy = |p: &Particles<D>| diagnostics::mechanical_energy(p, mass, &gravity);
+        let energy = |p: &Particles<D>| diagnostics::mechanical_energy(p, mass, &potential_gravity);
         let mut budget = EnergyBudget::default();
         let mut mark = energy(p);
 
@@ -352,7 +359,7 @@ impl<const D: usize> Simulation<D> {
             momentum,
             angular_momentum,
             kinetic_energy,
-            potential_energy: diagnostics::potential_energy(&self.particles, self.mass, &self.gravity),
+            potential_energy: diagnostics::potential_energy(&self.particles, self.mass, &self.potential_gravity()),
             energy_budget: EnergyBudget::default(),
             max_speed: diagnostics::max_speed(&self.particles, |kind| kind == Kind::Fluid).0,
             surface_particles: (0..self.particles.len())

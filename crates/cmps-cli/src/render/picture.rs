@@ -233,7 +233,7 @@ pub fn tick_labels((lo, hi): (f64, f64)) -> Vec<(f64, String)> {
             return format(v, decimals);
         }
         if v.abs() < NEGLIGIBLE_END * step {
-            return format(v, decimals + 1);
+            return format(0.0, decimals + 1);
         }
         let significant = if v == 0.0 { 0.0 } else { 2.0 - v.abs().log10().floor() };
         format(v, (decimals + 1).max(significant.max(0.0) as usize))
@@ -292,6 +292,8 @@ mod tests {
         assert_eq!(labels, ["0.0342", "1", "2", "3", "3.83"]);
         let labels: Vec<String> = tick_labels((2.157e-5, 2.354)).into_iter().map(|(_, s)| s).collect();
         assert_eq!(labels, ["0.00", "0.5", "1.0", "1.5", "2.0", "2.35"]);
+        let labels: Vec<String> = tick_labels((-2.157e-5, 2.354)).into_iter().map(|(_, s)| s).collect();
+        assert_eq!(labels[0], "0.00", "no minus sign on a negligible end");
     }
 
     #[test]
