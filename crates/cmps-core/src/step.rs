@@ -174,9 +174,6 @@ impl<const D: usize> Simulation<D> {
     pub fn mass(&self) -> f64 {
         self.mass
     }
-    pub fn gravity(&self) -> Vector<D> {
-        self.gravity
-    }
     /// The gravity of the potential energy: its components along the bounded axes. Along a
     /// periodic axis a particle that wraps would make the potential jump; there the body force's
     /// work is kinetic energy gained in the predictor (a driven periodic channel).
