@@ -41,8 +41,11 @@ def read_run(parser, directory):
     # cmps's potential energy leaves out gravity along periodic axes (its work there is kinetic).
     periodic = {"xyz".index(a) for a in case["domain"].get("periodic", [])}
     g2 = sum(x * x for k, x in enumerate(case["fluid"]["gravity"]) if k not in periodic)
-    # The free fall's share of the predictor, to draw the rest of it.
-    columns["free_fall"] = -0.5 * mass * g2 * columns["dt"] ** 2 * columns["fluid_particles"]
+    # The free fall's share of the predictor, to draw the rest of it. The predictor moved the fluid
+    # of the step's start: the row's count plus the particles the step removed at its end.
+    removed = columns["removed_particles"]
+    moved = columns["fluid_particles"] + np.diff(removed, prepend=removed[0])
+    columns["free_fall"] = -0.5 * mass * g2 * columns["dt"] ** 2 * moved
     return columns, ("J/m" if dimension == 2 else "J")
 
 
