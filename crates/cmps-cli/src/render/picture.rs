@@ -191,23 +191,39 @@ impl ColourScale {
             canvas.fill_rect(Rect { y0: y, y1: y + 1, ..bar }, colour::viridis(s));
         }
         canvas.outline_rect(bar, colour::FRAME);
-        let (lo, hi) = picture.range;
-        let ends_only = (h as f64) < 1.5 * f * self.labels.len() as f64;
-        for (k, (value, text)) in self.labels.iter().enumerate() {
-            let is_end = k == 0 || k == self.labels.len() - 1;
-            if ends_only && !is_end {
-                continue;
-            }
-            let y = (bar.y1 as f64 - (value - lo) / (hi - lo) * h as f64).round() as i64;
-            let y = y.clamp(bar.y0, bar.y1 - 1);
+        let cap = face.cap_height(f);
+        for (y, baseline, text) in placed_labels(&self.labels, picture.range, bar, cap) {
             canvas.fill_rect(Rect { x0: bar.x1, y0: y, x1: bar.x1 + px(0.35), y1: y + 1 }, colour::FRAME);
-            // Centred on its tick, but kept within the bar's height (clear of the caption above).
-            let cap = face.cap_height(f);
-            let baseline = (y as f64 + 0.5 * cap).clamp(bar.y0 as f64 + cap, bar.y1 as f64).round();
             face.draw(canvas, text, (bar.x1 + px(0.65)) as f64, baseline, f, colour::BLACK);
         }
     }
 }
+
+/// Where the colour bar's labels go: (the tick's row, the label's baseline, the text). Each label
+/// is centred on its tick but kept within the bar's height (clear of the caption above). The two
+/// ends always show; a round tick whose label would come closer than LABEL_SEPARATION cap heights
+/// to a label already placed is left out, tick mark and all.
+fn placed_labels(labels: &[(f64, String)], (lo, hi): (f64, f64), bar: Rect, cap: f64) -> Vec<(i64, f64, &str)> {
+    let h = bar.height();
+    let place = |k: usize| {
+        let (value, text) = &labels[k];
+        let y = ((bar.y1 as f64 - (value - lo) / (hi - lo) * h as f64).round() as i64).clamp(bar.y0, bar.y1 - 1);
+        let baseline = (y as f64 + 0.5 * cap).round().clamp((bar.y0 as f64 + cap).ceil(), bar.y1 as f64);
+        (y, baseline, text.as_str())
+    };
+    let Some(last) = labels.len().checked_sub(1) else { return Vec::new() };
+    let mut placed = vec![place(0), place(last)];
+    for label in (1..last).map(place) {
+        if placed.iter().all(|p| (p.1 - label.1).abs() >= LABEL_SEPARATION * cap) {
+            placed.push(label);
+        }
+    }
+    placed
+}
+
+/// Baselines of two labels on the colour bar are at least this many cap heights apart: a label
+/// is one cap height tall, and the rest is the white space that keeps them apart.
+const LABEL_SEPARATION: f64 = 1.4;
 
 /// Tick labels for the colour bar, bottom to top: the exact ends of the range, and the round
 /// values (1, 2 or 5 × 10^k apart, about five of them) between, except those crowding an end.
@@ -294,6 +310,29 @@ mod tests {
         assert_eq!(labels, ["0.00", "0.5", "1.0", "1.5", "2.0", "2.35"]);
         let labels: Vec<String> = tick_labels((-2.157e-5, 2.354)).into_iter().map(|(_, s)| s).collect();
         assert_eq!(labels[0], "0.00", "no minus sign on a negligible end");
+    }
+
+    #[test]
+    fn bar_labels_never_overlap_and_keep_both_ends() {
+        let cap = 0.73 * 14.0;
+        for range in [(0.0, 2873.4), (2.157e-5, 2.354), (-0.25, 1.0), (0.0342, 3.833)] {
+            let labels = tick_labels(range);
+            for height in (56..600).step_by(7) {
+                let bar = Rect::new(0, 40, 15, height);
+                let placed = placed_labels(&labels, range, bar, cap);
+                let texts: Vec<&str> = placed.iter().map(|(_, _, t)| *t).collect();
+                assert!(texts.contains(&labels[0].1.as_str()) && texts.contains(&labels.last().unwrap().1.as_str()), "{texts:?}");
+                for (i, a) in placed.iter().enumerate() {
+                    assert!(a.1 - cap >= bar.y0 as f64 && a.1 <= bar.y1 as f64, "label {} outside the bar", a.2);
+                    for b in &placed[i + 1..] {
+                        assert!((a.1 - b.1).abs() >= LABEL_SEPARATION * cap, "{} and {} overlap at height {height}", a.2, b.2);
+                    }
+                }
+                if height >= 500 {
+                    assert_eq!(placed.len(), labels.len(), "a tall bar shows every label");
+                }
+            }
+        }
     }
 
     #[test]
