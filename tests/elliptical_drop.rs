@@ -13,8 +13,8 @@ const CMPS_LINEAR_MOMENTUM_BOUND: f64 = 1e-12;
 const CMPS_ANGULAR_MOMENTUM_BOUND: f64 = 1e-3;
 /// MPS's linear-momentum error must exceed CMPS's by at least this factor (Fig. 2's contrast).
 const MPS_TO_CMPS_MOMENTUM_RATIO: f64 = 1e3;
-/// The y semi-axis at t = 0.0076 s against the ODE, at the finest CI spacing (R/50): the 1 % the
-/// issue aims for. Measured with the cases' jitter of 0.15 l0, seeds 0–2: 0.37–0.47 % (MPS),
+/// The y semi-axis at t = 0.0076 s against the ODE, at the finest CI spacing (R/50): the 1 %
+/// accuracy this validation requires. Measured with the cases' jitter of 0.15 l0, seeds 0–2: 0.37–0.47 % (MPS),
 /// 0.04–0.07 % (CMPS). A drop without pressure (kinematic stretching) would be 10 % off.
 const SEMI_AXIS_TOLERANCE: f64 = 0.01;
 /// Area πab against πR², from second moments, at R/50. Measured with the jitter: 2.5–2.9 % (MPS)

@@ -1,5 +1,5 @@
 //! The pressure solve allocates nothing once its buffers have grown: assembly, IC(0) or Jacobi
-//! set-up and CG reuse the solver's storage (issue 7, "no allocation in the time-step loop").
+//! set-up and CG reuse the solver's storage, so the time-step loop does not allocate once warm.
 //! Counted with a global allocator that counts calls; the neighbour search is checked too.
 
 use std::alloc::{GlobalAlloc, Layout, System};

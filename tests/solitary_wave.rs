@@ -5,10 +5,10 @@ use cmps_core::case::Case;
 use cmps_core::run::AnySimulation;
 
 /// Wave height at the gauges (6.7 h0 and 10 h0 from the paddle) within this fraction of H0, the
-/// issue's target. Nearer the paddle the wave is still forming (+11 % at 5 h0); farther, MPS's
+/// accuracy this validation requires of the generated wave. Nearer the paddle the wave is still forming (+11 % at 5 h0); farther, MPS's
 /// numerical damping at h0/15 shows (−16 % at 13 h0).
 const HEIGHT_TOLERANCE: f64 = 0.05;
-/// Celerity between the gauges within this fraction of √(g(h0 + H0)), the target.
+/// Celerity between the gauges within this fraction of √(g(h0 + H0)), the accuracy required.
 const CELERITY_TOLERANCE: f64 = 0.03;
 /// The gauge signal is averaged over this time [s] (the wave passes 0.1 m in it, ≪ its width)
 /// before its peak is taken.

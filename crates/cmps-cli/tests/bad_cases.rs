@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// The corpus must cover at least this many mistakes (the requirement).
+/// The corpus must cover at least this many mistakes, so that losing case files does not go unnoticed.
 const MIN_CASES: usize = 30;
 const EXPECT: &str = "# expect: ";
 /// Exit code of bad input.
