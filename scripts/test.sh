@@ -1,24 +1,19 @@
 #!/usr/bin/env bash
 # The whole test suite, on a fresh machine: Rust unit, integration and validation tests (release,
-# since the validations run real simulations), the VTK reader check of the output layout, and the
-# Python bindings installed into .venv with their pytest suite.
+# since the validations run real simulations), and the Python bindings installed into .venv with
+# their pytest suite, which includes the VTK reader check of the output layout on the fixtures of
+# cmps-core's vtk_fixture example (built by the cargo test below, so the workspace builds once).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 . "$root/scripts/setup.sh"
 cd "$root"
 target="$(cargo metadata --format-version 1 --no-deps | python -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')"
 export CMPS_BIN="$target/release/cmps"
+export CMPS_VTK_FIXTURE="$target/release/examples/vtk_fixture"
 
 echo "== cargo test (release) =="
 cargo test --release --workspace --all-targets
 cargo test --release --workspace --doc
-
-echo "== VTK reader check of the VTKHDF layout =="
-fixtures="$(mktemp -d)"
-CMPS_VTKHDF_FIXTURE_DIR="$fixtures" cargo test --release -q -p cmps-core vtk_fixture >/dev/null
-for f in "$fixtures"/*.vtkhdf; do
-  python tests/vtkhdf_reader.py "$f"
-done
 
 echo "== Python bindings =="
 python -m pip install --quiet ./crates/cmps-py

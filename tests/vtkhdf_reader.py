@@ -3,10 +3,10 @@
 
 Usage: python tests/vtkhdf_reader.py FILE.vtkhdf [EXPECTED.json]
 
-EXPECTED.json (default: FILE with a .json extension) is written next to the file by the Rust test
-`output::vtkhdf::tests::vtk_fixture` when CMPS_VTKHDF_FIXTURE_DIR is set:
+EXPECTED.json (default: FILE with a .json extension) is written next to the file by cmps-core's
+`vtk_fixture` example (tests/python/test_vtkhdf_reader.py runs both in the test suite):
 
-    CMPS_VTKHDF_FIXTURE_DIR=/tmp/fx cargo test --release -p cmps-core vtk_fixture
+    cargo run --release -p cmps-core --example vtk_fixture -- /tmp/fx
     python tests/vtkhdf_reader.py /tmp/fx/particles_2d.vtkhdf
 
 It holds {"frames": [{"time", "position", "velocity", "pressure", "number_density", "kind",
