@@ -143,9 +143,14 @@ def test_set_fluid_velocities_is_honoured(drop_case):
 
 
 def test_set_velocities_accepts_array_likes(drop_case):
+    # The drop is all fluid, so any finite velocities may be set; each differs from the last.
     sim = cmps.Simulation(drop_case)
-    sim.velocities = sim.velocities.astype(np.float32).astype(np.float64).tolist()
-    sim.velocities = np.asfortranarray(sim.velocities)
+    halved = (0.5 * sim.velocities).astype(np.float32).astype(np.float64)
+    sim.velocities = halved.tolist()
+    assert np.array_equal(sim.velocities, halved)
+    reversed_fortran = np.asfortranarray(-halved)
+    sim.velocities = reversed_fortran
+    assert np.array_equal(sim.velocities, reversed_fortran)
 
 
 @pytest.mark.parametrize("make_bad, message", [
