@@ -10,7 +10,8 @@ use cmps_core::step::Simulation;
 /// lead both experiments by 0.2–0.5 L once the surge is established, at L/18 and at L/36 alike
 /// (so it is not resolution): the experiments' gate opening is not modelled. A broken solver
 /// (front stuck, or running at the Ritter speed 2√(gH)) is off by more than 1 L.
-const FRONT_RMS_TOLERANCE: f64 = 0.4;
+/// Measured 0.298 L (MPS vs Koshizuka, worst of the four at L/18; 0.328 at L/36): × 1.2, rounded up.
+const FRONT_RMS_TOLERANCE: f64 = 0.36;
 /// Spacing of the CI run (L/18); `CMPS_DAM_BREAK_SPACING` overrides it for a finer check.
 const CI_SPACING: f64 = 0.008;
 /// The front is the largest x of fluid particles within this many spacings of the floor.
