@@ -3,7 +3,9 @@
 //! `cmps run` must both exit 2 with that fragment on stderr, and never panic.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+
+use cmps_test_support::cli::{temp_dir, workspace};
+use cmps_test_support::cmps;
 
 /// The corpus must cover at least this many mistakes, so that losing case files does not go unnoticed.
 const MIN_CASES: usize = 30;
@@ -12,7 +14,7 @@ const EXPECT: &str = "# expect: ";
 const INPUT_ERROR: i32 = 2;
 
 fn corpus() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/bad_cases");
+    let dir = workspace().join("tests/bad_cases");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|entry| entry.unwrap().path())
@@ -35,12 +37,12 @@ fn expected_fragment(path: &Path) -> String {
 fn every_bad_case_is_refused_with_its_message_by_check_and_run() {
     let files = corpus();
     assert!(files.len() >= MIN_CASES, "only {} bad cases", files.len());
-    let out = std::env::temp_dir().join(format!("cmps-bad-cases-{}", std::process::id()));
+    let out = temp_dir("out");
     let mut failures = Vec::new();
     for path in &files {
         let fragment = expected_fragment(path);
         for command in ["check", "run"] {
-            let mut cmd = Command::new(env!("CARGO_BIN_EXE_cmps"));
+            let mut cmd = cmps!();
             cmd.arg(command).arg(path);
             if command == "run" {
                 cmd.arg("--out").arg(&out).arg("--quiet");
@@ -62,12 +64,11 @@ fn every_bad_case_is_refused_with_its_message_by_check_and_run() {
 
 #[test]
 fn a_case_file_that_cannot_be_read_is_bad_input() {
-    let dir = std::env::temp_dir().join(format!("cmps-unreadable-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("unreadable");
     let binary = dir.join("binary.toml");
     std::fs::write(&binary, [0xff, 0xfe, 0x00, 0x80, 0x0a]).unwrap();
     for path in [binary, dir.join("missing.toml")] {
-        let output = Command::new(env!("CARGO_BIN_EXE_cmps")).arg("check").arg(&path).output().unwrap();
+        let output = cmps!().arg("check").arg(&path).output().unwrap();
         let stderr = String::from_utf8_lossy(&output.stderr);
         assert_eq!(output.status.code(), Some(INPUT_ERROR), "{}: {stderr}", path.display());
         assert!(stderr.contains("cannot read the case file") && !stderr.contains("panicked"), "{stderr}");

@@ -1,38 +1,12 @@
 //! The `cmps` binary: exit codes, messages and the files of a run.
 
-use std::path::PathBuf;
-use std::process::Command;
-
-/// HDF5 opens files without close-on-exec, so a `cmps` child spawned by a parallel test while
-/// this process reads a file inherits that file's lock and keeps it for its whole run; another
-/// child appending to the file would then fail to lock it. The children therefore skip HDF5's
-/// advisory locking (each test writes only into its own directory).
-fn cmps() -> Command {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_cmps"));
-    command.env("HDF5_USE_FILE_LOCKING", "FALSE");
-    command
-}
-
-fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cmps-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use cmps_test_support::cli::{coarse_dam_break, run_case, temp_dir, workspace};
+use cmps_test_support::cmps;
 
 #[test]
 fn run_writes_frames_diagnostics_and_the_case_as_run() {
     let out = temp_dir("run");
-    let status = cmps()
-        .arg("run")
-        .arg(workspace().join("cases/dam_break_2d.toml"))
-        .args(["--out", out.to_str().unwrap(), "--end", "0.02", "--set", "particles.spacing=0.01", "--quiet"])
-        .status()
-        .unwrap();
+    let status = coarse_dam_break(cmps!(), &out).args(["--end", "0.02", "--quiet"]).status().unwrap();
     assert!(status.success());
     let csv = std::fs::read_to_string(out.join("diagnostics.csv")).unwrap();
     let header = csv.lines().next().unwrap();
@@ -65,7 +39,7 @@ fn bad_input_exits_2_with_the_key_named() {
         let path = dir.join(format!("bad{n}.toml"));
         std::fs::write(&path, base.replacen(from, to, 1)).unwrap();
         for command in ["check", "run"] {
-            let mut command_line = cmps();
+            let mut command_line = cmps!();
             command_line.arg(command).arg(&path);
             if command == "run" {
                 command_line.args(["--out", dir.join("out").to_str().unwrap()]);
@@ -85,7 +59,7 @@ fn check_lists_every_problem() {
     let base = std::fs::read_to_string(workspace().join("cases/dam_break_2d.toml")).unwrap();
     let path = dir.join("two.toml");
     std::fs::write(&path, base.replacen("density = 1000.0", "density = 0.0", 1).replacen("courant = 0.2", "courant = -1.0", 1)).unwrap();
-    let output = cmps().arg("check").arg(&path).output().unwrap();
+    let output = cmps!().arg("check").arg(&path).output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(2));
     assert!(stderr.contains("fluid.density") && stderr.contains("time.courant"), "{stderr}");
@@ -94,12 +68,7 @@ fn check_lists_every_problem() {
 #[test]
 fn a_failing_solve_exits_1_with_the_step() {
     let out = temp_dir("fail");
-    let output = cmps()
-        .arg("run")
-        .arg(workspace().join("cases/dam_break_2d.toml"))
-        .args(["--out", out.to_str().unwrap(), "--set", "particles.spacing=0.01", "--set", "solver.max_iterations=1", "--quiet"])
-        .output()
-        .unwrap();
+    let output = coarse_dam_break(cmps!(), &out).args(["--set", "solver.max_iterations=1", "--quiet"]).output().unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert_eq!(output.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("step 1") && stderr.contains("did not converge"), "{stderr}");
@@ -113,7 +82,7 @@ fn check_accepts_every_shipped_case() {
     for entry in std::fs::read_dir(workspace().join("cases")).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let output = cmps().arg("check").arg(&path).output().unwrap();
+            let output = cmps!().arg("check").arg(&path).output().unwrap();
             assert!(output.status.success(), "{}: {}", path.display(), String::from_utf8_lossy(&output.stderr));
         }
     }
@@ -124,22 +93,20 @@ fn breaking_remeasures_a_runs_frames_to_the_rows_written_during_the_run() {
     // The solitary wave at a coarse spacing for a few frames: the tracker replayed on the frames
     // must give the rows the run wrote, bit for bit (same definitions, same particles).
     let out = temp_dir("breaking");
-    let status = cmps()
-        .arg("run")
-        .arg(workspace().join("cases/solitary_flat_bed.toml"))
-        .args(["--out", out.to_str().unwrap(), "--end", "0.3", "--set", "particles.spacing=0.025", "--quiet"])
+    let status = run_case(cmps!(), "solitary_flat_bed.toml", &out)
+        .args(["--end", "0.3", "--set", "particles.spacing=0.025", "--quiet"])
         .status()
         .unwrap();
     assert!(status.success());
     let during = std::fs::read(out.join("breaking.csv")).unwrap();
-    let remeasured = cmps().arg("breaking").arg(&out).output().unwrap();
+    let remeasured = cmps!().arg("breaking").arg(&out).output().unwrap();
     assert!(remeasured.status.success(), "{}", String::from_utf8_lossy(&remeasured.stderr));
     assert!(String::from_utf8_lossy(&remeasured.stdout).contains("7 frames measured"));
     assert_eq!(std::fs::read(out.join("breaking.csv")).unwrap(), during);
     assert!(!out.join("breaking.csv.partial").exists());
     // Gauges measured on the frames at the case's own positions give, at each frame's time, the
     // row that the run wrote to gauges.csv at that step.
-    let measured = cmps().arg("gauges").arg(&out).args(["--at", "2.0,3.0"]).output().unwrap();
+    let measured = cmps!().arg("gauges").arg(&out).args(["--at", "2.0,3.0"]).output().unwrap();
     assert!(measured.status.success(), "{}", String::from_utf8_lossy(&measured.stderr));
     let per_step = std::fs::read_to_string(out.join("gauges.csv")).unwrap();
     let per_frame = std::fs::read_to_string(out.join("gauges_frames.csv")).unwrap();
@@ -149,20 +116,15 @@ fn breaking_remeasures_a_runs_frames_to_the_rows_written_during_the_run() {
         let time = row.split(',').next().unwrap();
         assert!(per_step.lines().any(|r| r == row), "frame at t = {time}: {row} is not a row of gauges.csv");
     }
-    let outside = cmps().arg("gauges").arg(&out).args(["--at", "2.0,99"]).output().unwrap();
+    let outside = cmps!().arg("gauges").arg(&out).args(["--at", "2.0,99"]).output().unwrap();
     let stderr = String::from_utf8_lossy(&outside.stderr);
     assert_eq!(outside.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("99 is not inside the domain"), "{stderr}");
     // A run without a wavemaker has no wave to measure: bad input, and no file is left.
     let dam = temp_dir("breaking-dam");
-    let status = cmps()
-        .arg("run")
-        .arg(workspace().join("cases/dam_break_2d.toml"))
-        .args(["--out", dam.to_str().unwrap(), "--end", "0.01", "--set", "particles.spacing=0.01", "--quiet"])
-        .status()
-        .unwrap();
+    let status = coarse_dam_break(cmps!(), &dam).args(["--end", "0.01", "--quiet"]).status().unwrap();
     assert!(status.success());
-    let refused = cmps().arg("breaking").arg(&dam).output().unwrap();
+    let refused = cmps!().arg("breaking").arg(&dam).output().unwrap();
     let stderr = String::from_utf8_lossy(&refused.stderr);
     assert_eq!(refused.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("no wavemaker") && !dam.join("breaking.csv").exists(), "{stderr}");

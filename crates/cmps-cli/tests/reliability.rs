@@ -8,9 +8,10 @@ use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 
 use cmps_core::output::{read_csv, read_frame, read_times, FrameData};
+use cmps_test_support::cli::{coarse_dam_break, temp_dir};
+use cmps_test_support::cmps;
 
-/// The dam break at a coarse spacing: ≈ 1 000 particles, ≈ 700 steps to t = 0.6 s (≈ 2 s).
-const CASE_ARGS: [&str; 2] = ["--set", "particles.spacing=0.01"];
+/// End of the coarse dam break: ≈ 700 steps to t = 0.6 s (≈ 2 s).
 const END: &str = "0.6";
 /// Rows of diagnostics.csv to wait for before a signal is sent: well past the start (the
 /// handlers are installed before the first row) and far from the end of the run.
@@ -22,17 +23,6 @@ const SIGTERM_EXIT: i32 = 143;
 const RUN_FAILED: i32 = 1;
 const INPUT_ERROR: i32 = 2;
 
-fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cmps-reliability-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// `cmps run --quiet` of the dam break into `out` to [`END`] (unless `extra` has an `--end`).
 fn cmps_run(out: &Path, extra: &[&str]) -> Command {
     let mut command = cmps_run_logged(out, extra);
@@ -41,15 +31,9 @@ fn cmps_run(out: &Path, extra: &[&str]) -> Command {
 }
 
 /// As [`cmps_run`], with the log lines.
-///
-/// HDF5 opens files without close-on-exec, so a `cmps` child spawned by a parallel test while
-/// this process reads a file inherits that file's lock and keeps it for its whole run; another
-/// child appending to the file would then fail to lock it. The children therefore skip HDF5's
-/// advisory locking (each test writes only into its own directory).
 fn cmps_run_logged(out: &Path, extra: &[&str]) -> Command {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_cmps"));
-    command.env("HDF5_USE_FILE_LOCKING", "FALSE");
-    command.arg("run").arg(workspace().join("cases/dam_break_2d.toml")).arg("--out").arg(out).args(CASE_ARGS).args(extra);
+    let mut command = coarse_dam_break(cmps!(), out);
+    command.args(extra);
     if !extra.contains(&"--end") {
         command.args(["--end", END]);
     }

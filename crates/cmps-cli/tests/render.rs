@@ -3,31 +3,12 @@
 //! exit code and message of every kind of bad input.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 use cmps_core::output::{FrameData, read_frame, read_times};
-
-/// HDF5 opens files without close-on-exec, so a `cmps` child spawned by a parallel test while
-/// this process reads a file inherits that file's lock and keeps it for its whole run; another
-/// child appending to the file would then fail to lock it. The children therefore skip HDF5's
-/// advisory locking (each test writes only into its own directory).
-fn cmps() -> Command {
-    let mut command = Command::new(env!("CARGO_BIN_EXE_cmps"));
-    command.env("HDF5_USE_FILE_LOCKING", "FALSE");
-    command
-}
-
-fn workspace() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("cmps-render-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+use cmps_test_support::cli::{coarse_dam_break, run_case, temp_dir};
+use cmps_test_support::cmps;
 
 /// End of the tiny run [s]: three frames (output interval 0.01 s) of a coarse dam break.
 const END: f64 = 0.02;
@@ -37,20 +18,14 @@ fn tiny_run() -> &'static Path {
     static RUN: OnceLock<PathBuf> = OnceLock::new();
     RUN.get_or_init(|| {
         let out = temp_dir("run");
-        let status = cmps()
-            .arg("run")
-            .arg(workspace().join("cases/dam_break_2d.toml"))
-            .args(["--out", out.to_str().unwrap(), "--end", &END.to_string()])
-            .args(["--set", "particles.spacing=0.01", "--quiet"])
-            .status()
-            .unwrap();
+        let status = coarse_dam_break(cmps!(), &out).args(["--end", &END.to_string(), "--quiet"]).status().unwrap();
         assert!(status.success(), "the tiny run failed");
         out
     })
 }
 
 fn render(args: &[&str]) -> Output {
-    cmps().arg("render").args(args).output().unwrap()
+    cmps!().arg("render").args(args).output().unwrap()
 }
 
 fn stdout(output: &Output) -> String {
@@ -316,12 +291,7 @@ fn bad_inputs_exit_2_with_a_message() {
 #[test]
 fn a_3d_run_is_refused() {
     let out = temp_dir("3d");
-    let status = cmps()
-        .arg("run")
-        .arg(workspace().join("cases/hydrostatic_3d.toml"))
-        .args(["--out", out.to_str().unwrap(), "--end", "0.002", "--quiet"])
-        .status()
-        .unwrap();
+    let status = run_case(cmps!(), "hydrostatic_3d.toml", &out).args(["--end", "0.002", "--quiet"]).status().unwrap();
     assert!(status.success());
     let png = out.join("x.png");
     let output = render(&[out.to_str().unwrap(), "--time", "0", "-o", png.to_str().unwrap()]);
@@ -335,7 +305,7 @@ fn a_3d_run_is_refused() {
 fn a_closed_standard_output_ends_quietly() {
     let dir = tiny_run();
     let png = dir.join("closed_stdout.png");
-    let mut child = cmps()
+    let mut child = cmps!()
         .arg("render")
         .args([dir.to_str().unwrap(), "--time", "0.01", "-o", png.to_str().unwrap()])
         .stdout(std::process::Stdio::piped())
