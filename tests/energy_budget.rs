@@ -7,6 +7,7 @@ use cmps_core::case::Case;
 use cmps_core::diagnostics::mechanical_energy;
 use cmps_core::particles::{Kind, Particles, Vector};
 use cmps_core::step::Simulation;
+use cmps_test_support::CaseToml;
 
 /// Relative to the energies compared: the stages are differences of compensated sums, so only
 /// round-off separates them from the analytic values.
@@ -20,24 +21,12 @@ const STEPS: usize = 60;
 
 /// A case with one fluid box; its particles are replaced by each test.
 fn case(overrides: &[(&str, &str)]) -> Case {
-    let text = r#"
-        schema_version = 1
-        [domain]
-        dimension = 2
-        min = [-1.0, -1.0]
-        max = [1.0, 1.0]
-        [particles]
-        spacing = 0.01
-        [[fluid.region]]
-        shape = "box"
-        min = [0.0, 0.0]
-        max = [0.02, 0.02]
-        [time]
-        end = 1.0
-        dt_max = 1.0e-3
-    "#;
+    let text = CaseToml::new(&[-1.0, -1.0], &[1.0, 1.0], 0.01, 1.0)
+        .fluid_box(&[0.0, 0.0], &[0.02, 0.02])
+        .set("time.dt_max", "1.0e-3")
+        .to_string();
     let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    Case::from_toml_str_with_overrides(text, &overrides).expect("valid case")
+    Case::from_toml_str_with_overrides(&text, &overrides).expect("valid case")
 }
 
 fn with_particles(case: &Case, particles: &[([f64; 2], [f64; 2])]) -> Simulation<2> {

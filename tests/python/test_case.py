@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import cmps
-from conftest import DAM_BREAK, SMALL_DROP, small_drop
+from conftest import DAM_BREAK, small_drop, small_drop_toml
 
 
 def test_from_toml_and_from_str_read_the_same_case():
@@ -85,7 +85,7 @@ def test_negative_spacing_is_a_case_error_with_the_key_path():
         cmps.Case.from_toml(DAM_BREAK).with_overrides({"particles.spacing": -0.01})
     assert e.value.key == "particles.spacing"
     with pytest.raises(cmps.CaseError, match="particles.spacing"):
-        cmps.Case.from_str(SMALL_DROP.format(method="mps").replace("spacing = 0.05", "spacing = -0.05"))
+        cmps.Case.from_str(str(small_drop_toml("mps").set("particles.spacing", -0.05)))
 
 
 def test_bad_override_values_and_keys_are_case_errors():

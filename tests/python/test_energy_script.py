@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from conftest import DAM_BREAK, DAM_BREAK_SPACING, ROOT
+from conftest import DAM_BREAK, DAM_BREAK_SPACING, ROOT, CaseToml
 from test_cli_parity import cli_binary
 
 #: energy.py prints energies to 6 decimals [J/m]: six rounded values enter each comparison.
@@ -48,24 +48,10 @@ def test_budget_sums_to_the_change_of_energy(tmp_path):
 
 #: A column of 4 × 20 particles (l0 = 0.01 m) falls freely out of the domain's floor at
 #: y = -0.05 m: its lowest row leaves at t ≈ 0.105 s, its top row would at ≈ 0.22 s.
-FALLING_COLUMN = """
-schema_version = 1
-[domain]
-dimension = 2
-min = [-0.5, -0.05]
-max = [0.5, 0.5]
-[particles]
-spacing = 0.01
-[fluid]
-gravity = [0.0, -9.81]
-[[fluid.region]]
-shape = "box"
-min = [0.0, 0.0]
-max = [0.04, 0.2]
-[time]
-end = 0.17
-dt_max = 1.0e-3
-"""
+FALLING_COLUMN = str(CaseToml([-0.5, -0.05], [0.5, 0.5], 0.01, 0.17)
+                     .set("fluid.gravity", [0.0, -9.81])
+                     .fluid_box([0.0, 0.0], [0.04, 0.2])
+                     .set("time.dt_max", 1.0e-3))
 #: Two values printed to 6 decimals enter each comparison of the free fall [J/m].
 TWO_PRINTED = 2 * 0.5e-6
 #: From before the first row leaves to after some have: the sums span the removals.

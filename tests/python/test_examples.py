@@ -3,7 +3,7 @@
 import subprocess
 import sys
 
-from conftest import CASES, DAM_BREAK_SPACING, ROOT, SMALL_DROP
+from conftest import CASES, DAM_BREAK_SPACING, ROOT, small_drop_toml
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -34,7 +34,7 @@ def test_elliptical_drop_example(tmp_path):
         cases = []
         for method in ("mps", "cmps"):
             path = tmp_path / f"drop_{method}.toml"
-            path.write_text(SMALL_DROP.format(method=method))
+            path.write_text(str(small_drop_toml(method)))
             cases.append(path)
         spacing, end = 0.05, 0.002
     else:
@@ -50,7 +50,7 @@ def test_elliptical_drop_example_on_a_small_circle(tmp_path):
     cases = []
     for method in ("mps", "cmps"):
         path = tmp_path / f"drop_{method}.toml"
-        path.write_text(SMALL_DROP.format(method=method))
+        path.write_text(str(small_drop_toml(method)))
         cases.append(path)
     png = tmp_path / "small.png"
     run_example("elliptical_drop.py", "--cases", *cases, "--end", 0.002, "--out", png)

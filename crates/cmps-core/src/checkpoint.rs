@@ -362,29 +362,22 @@ impl Checkpoint {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cmps_test_support::CaseToml;
 
-    const CASE: &str = r#"
-schema_version = 1
-[domain]
-dimension = 2
-min = [-0.1, -0.1]
-max = [0.5, 0.5]
-[particles]
-spacing = 0.02
-[fluid]
-gravity = [0.0, -9.81]
-[[fluid.region]]
-shape = "box"
-min = [0.0, 0.0]
-max = [0.2, 0.2]
-[[wall]]
-tank = { min = [0.0, 0.0], max = [0.4, 0.4] }
-[time]
-end = 0.02
-"#;
+    /// A 0.2 m water block in a 0.4 m tank at l0 = 0.02 m, to t = 0.02 s.
+    fn block_in_tank() -> CaseToml {
+        CaseToml::new(&[-0.1, -0.1], &[0.5, 0.5], 0.02, 0.02)
+            .set("fluid.gravity", "[0.0, -9.81]")
+            .fluid_box(&[0.0, 0.0], &[0.2, 0.2])
+            .tank(&[0.0, 0.0], &[0.4, 0.4])
+    }
+
+    fn parse(case: CaseToml) -> Case {
+        Case::from_toml_str(&case.to_string()).unwrap()
+    }
 
     fn simulation() -> Simulation<2> {
-        Simulation::<2>::new(&Case::from_toml_str(CASE).unwrap()).unwrap()
+        Simulation::<2>::new(&parse(block_in_tank())).unwrap()
     }
 
     fn bits(s: &Simulation<2>) -> Vec<u64> {
@@ -437,10 +430,10 @@ end = 0.02
         let path = crate::output::test_path("checkpoint.bin");
         write(&path, &simulation(), 0.0).unwrap();
         let checkpoint = read(&path).unwrap();
-        let case = Case::from_toml_str(CASE).unwrap();
-        let later = Case::from_toml_str(&CASE.replace("end = 0.02", "end = 0.5")).unwrap();
+        let case = parse(block_in_tank());
+        let later = parse(block_in_tank().set("time.end", 0.5));
         checkpoint.check_case(&later, &path).unwrap();
-        let other = Case::from_toml_str(&CASE.replace("spacing = 0.02", "spacing = 0.025")).unwrap();
+        let other = parse(block_in_tank().set("particles.spacing", 0.025));
         let err = checkpoint.check_case(&other, &path).unwrap_err().to_string();
         assert!(err.contains("different case") && err.contains("spacing = 0.02"), "{err}");
         assert!(checkpoint.check_case(&case, &path).is_ok());

@@ -386,31 +386,19 @@ mod tests {
 
     /// A channel periodic in x, 0.8 m long at l0 = 0.1 m, floor at y = 0 with a bump on a
     /// second wall, lid at y = 0.5 sliding at 0.2 m/s.
-    const PERIODIC_CHANNEL: &str = r#"
-schema_version = 1
-[domain]
-dimension = 2
-min = [0.0, -0.5]
-max = [0.8, 1.0]
-periodic = ["x"]
-[particles]
-spacing = 0.1
-[[fluid.region]]
-shape = "box"
-min = [0.0, 0.0]
-max = [0.8, 0.5]
-[[wall]]
-polyline = [[0.0, 0.0], [0.8, 0.0]]
-[[wall]]
-polyline = [[0.8, 0.5], [0.0, 0.5]]
-velocity = [0.2, 0.0]
-[time]
-end = 0.1
-"#;
+    fn periodic_channel() -> Case {
+        let text = cmps_test_support::CaseToml::new(&[0.0, -0.5], &[0.8, 1.0], 0.1, 0.1)
+            .set("domain.periodic", r#"["x"]"#)
+            .fluid_box(&[0.0, 0.0], &[0.8, 0.5])
+            .polyline(&[[0.0, 0.0], [0.8, 0.0]])
+            .polyline(&[[0.8, 0.5], [0.0, 0.5]])
+            .set("wall.velocity", "[0.2, 0.0]");
+        Case::from_toml_str(&text.to_string()).unwrap()
+    }
 
     #[test]
     fn periodic_walls_and_fluid_continue_the_lattice_through_the_seam() {
-        let case = Case::from_toml_str(PERIODIC_CHANNEL).unwrap();
+        let case = periodic_channel();
         let l0 = case.particles.spacing;
         let p = build::<2>(&case).particles;
         let space = Space::new(Vector::<2>::new(0.0, -0.5), Vector::<2>::new(0.8, 1.0), [true, false]);
