@@ -2,8 +2,8 @@
 given them (tests/vtkhdf_reader.py), and the check reports a fixture that disagrees with its file.
 
 The fixtures come from the `vtk_fixture` example of cmps-core, built next to the `cmps` binary by
-`cargo test --release --workspace --all-targets`: $CMPS_VTK_FIXTURE (set by scripts/test.sh, then
-it must exist), else `examples/vtk_fixture` beside $CMPS_BIN, else in target/release/."""
+`cargo build --release --workspace --examples`: $CMPS_VTK_FIXTURE (set by scripts/test.sh, then it
+must exist), else `examples/vtk_fixture` beside $CMPS_BIN, else in target/release/."""
 
 import importlib.util
 import json
