@@ -7,11 +7,12 @@
 //! rebuilt by every step. A field added to [`Simulation`] that carries state from one step to
 //! the next must be added here (the resume tests of `cmps-cli` compare bits and would fail).
 //!
-//! Layout, version 2, every number little-endian:
+//! Layout, version 3, every number little-endian:
 //!
 //! ```text
 //! magic "CMPSCKPT" | u32 version | u32 dimension D | u64 length, case TOML as run (UTF-8)
 //! f64 time | u64 step count | u64 removed particles | f64 time of the next frame
+//! f64 stiffness pressure of the last step (the pressure Courant limit of the next)
 //! diagnostics: u64 step | f64 time | f64 dt | u64 fluid | u64 removed
 //!              | u64 m, m × f64 momentum | u64 a, a × f64 angular momentum | f64 kinetic energy
 //!              | f64 potential energy | 4 × f64 energy budget (explicit, collision, pressure, removed)
@@ -40,7 +41,7 @@ use crate::step::Simulation;
 /// The checkpoint's name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 const MAGIC: [u8; 8] = *b"CMPSCKPT";
 /// FNV-1a, 64 bit: offset basis and prime.
 const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
@@ -57,6 +58,8 @@ pub struct Checkpoint {
     pub removed: u64,
     /// Simulated time at which the next frame is due.
     pub next_frame: f64,
+    /// P_s of the last step [Pa] (`crate::operators::stiffness`).
+    pub stiffness_pressure: f64,
     pub diagnostics: Diagnostics,
     /// N × D, row-major.
     pub position: Vec<f64>,
@@ -111,6 +114,7 @@ fn encode<const D: usize>(w: &mut impl Write, s: &Simulation<D>, next_frame: f64
     put_u64(w, s.step_count)?;
     put_u64(w, s.removed as u64)?;
     put_f64(w, next_frame)?;
+    put_f64(w, s.stiffness_pressure)?;
     let d = &s.last;
     put_u64(w, d.step)?;
     put_f64(w, d.time)?;
@@ -212,6 +216,7 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
     let step_count = r.u64()?;
     let removed = r.u64()?;
     let next_frame = r.f64()?;
+    let stiffness_pressure = r.f64()?;
     let mut diagnostics = Diagnostics {
         step: r.u64()?,
         time: r.f64()?,
@@ -241,6 +246,7 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
         step_count,
         removed,
         next_frame,
+        stiffness_pressure,
         diagnostics,
         position: r.f64s(n * dimension)?,
         velocity: r.f64s(n * dimension)?,
@@ -355,6 +361,7 @@ impl Checkpoint {
         simulation.step_count = self.step_count;
         simulation.removed = usize::try_from(self.removed).map_err(|_| bad(path, "removed count too large"))?;
         simulation.last = self.diagnostics;
+        simulation.stiffness_pressure = self.stiffness_pressure;
         Ok(())
     }
 }

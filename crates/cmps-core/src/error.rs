@@ -24,6 +24,9 @@ pub enum Error {
     /// The time step fell below `time.dt_min`.
     #[error("step {step} (t = {time:.6e} s): time step {dt:.3e} s fell below time.dt_min; max speed {max_speed:.3e} m/s at particle {particle}")]
     TimeStepTooSmall { step: u64, time: f64, dt: f64, max_speed: f64, particle: usize },
+    /// The state has clearly diverged: a bound of `[divergence]` was crossed (`what` says which).
+    #[error("step {step} (t = {time:.6e} s): the run has diverged: {what}; particle {particle} at {position:?}")]
+    Diverged { step: u64, time: f64, particle: usize, position: Vec<f64>, what: String },
     /// No fluid particle is left in the domain.
     #[error("step {step} (t = {time:.6e} s): every fluid particle has left the domain")]
     NoFluidLeft { step: u64, time: f64 },

@@ -283,8 +283,19 @@ impl Run {
     }
 
     /// One step, its diagnostics row, and a frame when one is due.
+    /// A step that diverged still writes its row and a frame of the state that tripped the
+    /// check, so the failure can be seen.
     pub fn step(&mut self) -> Result<Diagnostics> {
-        let row = self.simulation.step()?;
+        let row = match self.simulation.step() {
+            Ok(row) => row.clone(),
+            Err(e @ Error::Diverged { .. }) => {
+                self.diagnostics.write_row(&self.simulation.diagnostics().values())?;
+                self.simulation.write_frame(&mut self.frames)?;
+                self.frames.flush()?;
+                return Err(e);
+            }
+            Err(e) => return Err(e),
+        };
         self.diagnostics.write_row(&row.values())?;
         if let Some(gauges) = &mut self.gauges {
             gauges.write_row(&gauge_row(&self.simulation))?;

@@ -10,6 +10,7 @@ use crate::diagnostics::{self, Diagnostics, EnergyBudget};
 use crate::error::{Error, Result};
 use crate::geometry;
 use crate::neighbour::{CellGrid, NeighbourList};
+use crate::operators::stiffness::pressure_courant_step;
 use crate::operators::{
     self, Cmps, Laplacian, Mps, NoViscosity, PpeSource, PressureGradient, StandardSource, Stencil, StrainBased, Viscosity,
 };
@@ -41,7 +42,37 @@ struct Scratch<const D: usize> {
     keep: Vec<bool>,
     /// The pressure field with dummy pressures extrapolated; swapped with the particles'.
     pressure_with_dummies: Vec<f64>,
+    /// The particles at the start of the step, to take it again with a smaller Δt.
+    start: Particles<D>,
 }
+
+/// The bounds beyond which a run has diverged (`[divergence]`, `time.dt_min`), resolved once.
+#[derive(Clone, Copy, Debug)]
+pub struct DivergenceBounds {
+    /// [m/s]; infinite when the case has no reference speed (no gravity, nothing moving).
+    pub max_speed: f64,
+    /// Largest energy one pressure stage may add [J].
+    pub pressure_energy_gain: f64,
+    /// [s].
+    pub dt_min: f64,
+}
+
+/// One pass of stages 1–10.
+struct Attempt {
+    report: SolveReport,
+    budget: EnergyBudget,
+    /// The fluid's mechanical energy at the end of the pass, the mark of the removal stage.
+    energy: f64,
+    /// The pressure Courant limit of this pass's stiffness pressure [s].
+    limit: f64,
+}
+
+/// Attempts at one step before its Δt is taken as it is: each takes Δt from the limit of its
+/// stiffness pressure, so more than a couple means the pressure is not settling.
+const STEP_ATTEMPTS: usize = 8;
+/// Fraction of the pressure Courant limit a repeated step takes, so that the limit of its own
+/// (slightly different) pressure does not reject it again.
+const RETRY_MARGIN: f64 = 0.8;
 
 /// A running simulation: the particles, the method, and the clock.
 pub struct Simulation<const D: usize> {
@@ -64,6 +95,9 @@ pub struct Simulation<const D: usize> {
     pub(crate) step_count: u64,
     pub(crate) removed: usize,
     pub(crate) last: Diagnostics,
+    /// P_s of the last step [Pa], whose pressure Courant limit caps the next Δt.
+    pub(crate) stiffness_pressure: f64,
+    bounds: DivergenceBounds,
     scratch: Scratch<D>,
     /// Each wavemaker with the indices of the particles of its wall. Boundary particles come
     /// first and are never removed, so these indices stay valid.
@@ -138,6 +172,8 @@ impl<const D: usize> Simulation<D> {
             step_count: 0,
             removed: 0,
             last: Diagnostics::default(),
+            stiffness_pressure: 0.0,
+            bounds: divergence_bounds(case, &particles),
             scratch: Scratch::default(),
             particles: Particles::default(),
             wavemakers,
@@ -187,8 +223,12 @@ impl<const D: usize> Simulation<D> {
     pub fn diagnostics(&self) -> &Diagnostics {
         &self.last
     }
+    pub fn divergence_bounds(&self) -> &DivergenceBounds {
+        &self.bounds
+    }
 
-    /// The next time step: Courant, diffusion and `dt_max` limits, clipped to end at `time.end`.
+    /// The next time step: Courant, pressure Courant (of the last step's stiffness pressure),
+    /// diffusion and `dt_max` limits, clipped to end at `time.end`.
     fn time_step(&self) -> Result<f64> {
         let t = &self.case.time;
         // Every particle that moves counts, walls too (a wavemaker must not jump a spacing).
@@ -197,17 +237,23 @@ impl<const D: usize> Simulation<D> {
         if max_speed > 0.0 {
             dt = dt.min(t.courant * self.l0 / max_speed);
         }
+        dt = dt.min(pressure_courant_step(t.pressure_courant, self.l0, self.density, self.stiffness_pressure));
         if self.case.method.viscosity != ViscosityKind::None && self.kinematic_viscosity > 0.0 {
             dt = dt.min(t.diffusion_number * self.l0 * self.l0 / self.kinematic_viscosity);
         }
-        if dt < t.dt_min {
-            return Err(Error::TimeStepTooSmall { step: self.step_count, time: self.time, dt, max_speed, particle });
-        }
+        self.check_time_step(dt, max_speed, particle)?;
         let remaining = t.end - self.time;
         if remaining > 0.0 && remaining < dt * (1.0 + 1e-9) {
             dt = remaining;
         }
         Ok(dt)
+    }
+
+    fn check_time_step(&self, dt: f64, max_speed: f64, particle: usize) -> Result<()> {
+        if dt < self.bounds.dt_min {
+            return Err(Error::TimeStepTooSmall { step: self.step_count, time: self.time, dt, max_speed, particle });
+        }
+        Ok(())
     }
 
     /// Advances one time step (on a thread of the solver's pool, see [`crate::pool`]); returns
@@ -216,9 +262,32 @@ impl<const D: usize> Simulation<D> {
         crate::pool::install(|| self.step_on_pool())
     }
 
+    /// The step, taken again from its start with a smaller Δt while its solve breaks the
+    /// pressure Courant limit ([`operators::stiffness`]); then the divergence checks.
     fn step_on_pool(&mut self) -> Result<&Diagnostics> {
         let started = Instant::now();
-        let dt = self.time_step()?;
+        let mut dt = self.time_step()?;
+        self.scratch.start.clone_from(&self.particles);
+        for count in 1..=STEP_ATTEMPTS {
+            let mut attempt = self.advance(dt)?;
+            if attempt.limit >= dt || count == STEP_ATTEMPTS {
+                self.finish_step(dt, &mut attempt)?;
+                self.last = self.measure(dt, attempt.report, started.elapsed().as_secs_f64());
+                self.last.energy_budget = attempt.budget;
+                self.check_divergence()?;
+                return Ok(&self.last);
+            }
+            std::mem::swap(&mut self.particles, &mut self.scratch.start);
+            self.scratch.start.clone_from(&self.particles);
+            dt = RETRY_MARGIN * attempt.limit;
+            let (max_speed, particle) = diagnostics::max_speed(&self.particles, |_| true);
+            self.check_time_step(dt, max_speed, particle)?;
+        }
+        unreachable!("the last attempt is always taken")
+    }
+
+    /// Stages 1–10 over Δt.
+    fn advance(&mut self, dt: f64) -> Result<Attempt> {
         let n = self.particles.len();
         let cutoff = self.case.largest_radius();
         let potential_gravity = self.potential_gravity();
@@ -306,6 +375,8 @@ impl<const D: usize> Simulation<D> {
         s.p_hat.resize(n, 0.0);
         s.grad_p.resize(n, Vector::<D>::zeros());
         operators::minimum_pressure(&stencil, &p.pressure, references.gradient.r_e, &mut s.p_hat);
+        self.stiffness_pressure = self.pressure_gradient.stiffness_pressure(&stencil, &p.pressure, &s.p_hat);
+        let limit = pressure_courant_step(self.case.time.pressure_courant, self.l0, self.density, self.stiffness_pressure);
         self.pressure_gradient.gradient(&stencil, &p.pressure, &s.p_hat, &references.gradient, &mut s.grad_p);
         // 10. Corrector: uⁿ⁺¹ = u* − (Δt/ρ)⟨∇p⟩, rⁿ⁺¹ = r* − (Δt²/ρ)⟨∇p⟩.
         let scale = dt / self.density;
@@ -314,7 +385,17 @@ impl<const D: usize> Simulation<D> {
             *x -= g * (scale * dt);
         });
         budget.pressure = since(&mut mark, energy(p));
-        // 11. Particles that left the domain are removed; non-finite values stop the run.
+        Ok(Attempt { report, budget, energy: mark, limit })
+    }
+
+    /// Stage 11 of an accepted step: the clock advances, particles that left the domain are
+    /// removed, and non-finite values stop the run.
+    fn finish_step(&mut self, dt: f64, attempt: &mut Attempt) -> Result<()> {
+        let n = self.particles.len();
+        let potential_gravity = self.potential_gravity();
+        let (mass, space) = (self.mass, &self.space);
+        let p = &mut self.particles;
+        let s = &mut self.scratch;
         self.time += dt;
         self.step_count += 1;
         for i in 0..n {
@@ -338,11 +419,26 @@ impl<const D: usize> Simulation<D> {
             if p.fluid_count() == 0 {
                 return Err(Error::NoFluidLeft { step: self.step_count, time: self.time });
             }
-            budget.removed = since(&mut mark, energy(p));
+            attempt.budget.removed = since(&mut attempt.energy, diagnostics::mechanical_energy(p, mass, &potential_gravity));
         }
-        self.last = self.measure(dt, report, started.elapsed().as_secs_f64());
-        self.last.energy_budget = budget;
-        Ok(&self.last)
+        Ok(())
+    }
+
+    /// Stops a run whose state has clearly diverged ([`DivergenceBounds`]).
+    fn check_divergence(&self) -> Result<()> {
+        let (speed, i) = diagnostics::max_speed(&self.particles, |kind| kind == Kind::Fluid);
+        let gain = self.last.energy_budget.pressure;
+        let what = if speed > self.bounds.max_speed {
+            format!("speed {speed:.3e} m/s exceeds divergence.max_speed = {:.3e} m/s", self.bounds.max_speed)
+        } else if gain > self.bounds.pressure_energy_gain {
+            format!(
+                "the pressure stage added {gain:.3e} J to the fluid, more than divergence.pressure_energy_gain allows ({:.3e} J); fastest particle {speed:.3e} m/s",
+                self.bounds.pressure_energy_gain
+            )
+        } else {
+            return Ok(());
+        };
+        Err(Error::Diverged { step: self.step_count, time: self.time, particle: i, position: self.particles.position[i].iter().copied().collect(), what })
     }
 
     fn measure(&self, dt: f64, report: SolveReport, wall_seconds: f64) -> Diagnostics {
@@ -378,6 +474,28 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 }
+
+/// The bounds of `[divergence]` and the default `time.dt_min`, from the case and its initial
+/// particles: U = max(√(2|g|L), the fastest initial speed of any particle), L the largest
+/// extent of the domain box. A wavemaker's paddle, at most √(g(h0 + H0)), stays below √(2|g|L).
+fn divergence_bounds<const D: usize>(case: &Case, particles: &Particles<D>) -> DivergenceBounds {
+    let d = &case.divergence;
+    let g = case.fluid.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let extent = case.domain.min.iter().zip(&case.domain.max).map(|(a, b)| b - a).fold(0.0, f64::max);
+    let u = (2.0 * g * extent).sqrt().max(diagnostics::max_speed(particles, |_| true).0);
+    let max_speed = d.max_speed.unwrap_or(if u > 0.0 { d.speed_factor * u } else { f64::INFINITY });
+    let fluid_mass = particles.fluid_count() as f64 * case.fluid.density * case.particles.spacing.powi(D as i32);
+    let pressure_energy_gain = if u > 0.0 { d.pressure_energy_gain * 0.5 * fluid_mass * u * u } else { f64::INFINITY };
+    let dt_min = case.time.dt_min.unwrap_or(if max_speed.is_finite() {
+        case.time.courant * case.particles.spacing / max_speed
+    } else {
+        DT_MIN_WITHOUT_SPEED * case.time.dt_max
+    });
+    DivergenceBounds { max_speed, pressure_energy_gain, dt_min }
+}
+
+/// The default `time.dt_min` of a case with no reference speed, as a fraction of `dt_max`.
+const DT_MIN_WITHOUT_SPEED: f64 = 1e-6;
 
 /// The change of `mark` to `now`, which becomes the new mark.
 fn since(mark: &mut f64, now: f64) -> f64 {

@@ -30,7 +30,7 @@ pyo3::create_exception!(
     SolverError,
     CmpsError,
     "A run that failed: the pressure solve did not converge, a value became non-finite, the \
-     time step fell below time.dt_min, or no fluid is left. `step` and `time` say when."
+     time step fell below time.dt_min, the run diverged (a bound of `[divergence]`), or no fluid is left. `step` and `time` say when."
 );
 pyo3::create_exception!(
     cmps,
@@ -57,6 +57,7 @@ pub(crate) fn to_py_err(py: Python<'_>, err: cmps_core::Error) -> PyErr {
         Error::NonFinite { step, time, .. }
         | Error::PpeNotConverged { step, time, .. }
         | Error::TimeStepTooSmall { step, time, .. }
+        | Error::Diverged { step, time, .. }
         | Error::NoFluidLeft { step, time } => with(SolverError::new_err(message), &|v| {
             v.setattr("step", step)?;
             v.setattr("time", time)

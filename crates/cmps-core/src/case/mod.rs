@@ -353,11 +353,20 @@ impl Validator {
         self.non_negative("time.end", t.end);
         self.positive("time.courant", t.courant);
         self.positive("time.dt_max", t.dt_max);
-        self.positive("time.dt_min", t.dt_min);
-        self.positive("time.diffusion_number", t.diffusion_number);
-        if t.dt_min > t.dt_max {
-            self.problem("time.dt_min", format!("({}) exceeds time.dt_max ({})", t.dt_min, t.dt_max));
+        if let Some(dt_min) = t.dt_min {
+            self.positive("time.dt_min", dt_min);
+            if dt_min > t.dt_max {
+                self.problem("time.dt_min", format!("({}) exceeds time.dt_max ({})", dt_min, t.dt_max));
+            }
         }
+        self.positive("time.diffusion_number", t.diffusion_number);
+        self.non_negative("time.pressure_courant", t.pressure_courant);
+        let d = &case.divergence;
+        if let Some(max_speed) = d.max_speed {
+            self.positive("divergence.max_speed", max_speed);
+        }
+        self.positive("divergence.speed_factor", d.speed_factor);
+        self.positive("divergence.pressure_energy_gain", d.pressure_energy_gain);
         let s = &case.solver;
         self.positive("solver.tolerance", s.tolerance);
         self.non_negative("solver.absolute_tolerance", s.absolute_tolerance);

@@ -32,6 +32,42 @@ pub struct Case {
     pub solver: Solver,
     #[serde(default)]
     pub output: Output,
+    #[serde(default)]
+    pub divergence: Divergence,
+}
+
+/// When a run has diverged and stops with exit 1, naming the step and the particle (besides
+/// `time.dt_min` and non-finite values). The bounds are far beyond what a healthy run reaches
+/// (docs/robustness.md measures both on the stress scenes) and are checked after every step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Divergence {
+    /// Largest speed [m/s] of a fluid particle. Default: `speed_factor` × the case's reference
+    /// speed U = max(√(2|g|L), the fastest initial or wall speed, the wavemaker's peak speed),
+    /// L the largest extent of the domain box.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_speed: Option<f64>,
+    /// Multiple of U of the default `max_speed`. Default 10.
+    #[serde(default = "default_speed_factor")]
+    pub speed_factor: f64,
+    /// Largest energy [J, J/m in 2D] one pressure stage may add to the fluid, as a fraction of
+    /// ½MU² (M the fluid's mass). Default 0.5. A healthy pressure stage takes energy (it
+    /// removes the compressing velocity); it adds some where it pushes packed particles apart.
+    #[serde(default = "default_pressure_energy_gain")]
+    pub pressure_energy_gain: f64,
+}
+
+impl Default for Divergence {
+    fn default() -> Self {
+        Self { max_speed: None, speed_factor: default_speed_factor(), pressure_energy_gain: default_pressure_energy_gain() }
+    }
+}
+
+fn default_speed_factor() -> f64 {
+    10.0
+}
+fn default_pressure_energy_gain() -> f64 {
+    0.5
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -420,12 +456,19 @@ pub struct Time {
     /// Largest time step [s]. Default 1.0e-3.
     #[serde(default = "default_dt_max")]
     pub dt_max: f64,
-    /// Smallest time step [s]: a run needing less fails. Default 1.0e-9.
-    #[serde(default = "default_dt_min")]
-    pub dt_min: f64,
+    /// Smallest time step [s]: a run needing less has diverged and stops (exit 1). Default:
+    /// the Courant step at the divergence speed bound, courant·l0/`divergence.max_speed`
+    /// ([`crate::case::Case::divergence_bounds`]), below which no healthy step of the case falls.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt_min: Option<f64>,
     /// Diffusion number in Δt ≤ D·l0²/ν. Default 0.125.
     #[serde(default = "default_diffusion_number")]
     pub diffusion_number: f64,
+    /// Pressure Courant number C_p in Δt ≤ C_p·l0·√(ρ/P_s), P_s the largest stiffness pressure
+    /// of the pressure gradient (2pᵢ for CMPS, pᵢ − p̂ᵢ for MPS; see `operators::stiffness`).
+    /// A step whose solve breaks it is taken again with a smaller Δt. Default 0.5; 0 disables.
+    #[serde(default = "default_pressure_courant")]
+    pub pressure_courant: f64,
 }
 
 fn default_courant() -> f64 {
@@ -434,8 +477,8 @@ fn default_courant() -> f64 {
 fn default_dt_max() -> f64 {
     1.0e-3
 }
-fn default_dt_min() -> f64 {
-    1.0e-9
+fn default_pressure_courant() -> f64 {
+    0.5
 }
 fn default_diffusion_number() -> f64 {
     0.125

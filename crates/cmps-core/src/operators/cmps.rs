@@ -83,6 +83,20 @@ impl<const D: usize> PressureGradient<D> for Cmps {
             *grad *= scale;
         });
     }
+
+    /// 2(pᵢ − Pᵢ): the (pᵢ + pⱼ) − (Pᵢ + Pⱼ) pair term is (pⱼ − pᵢ) − (Pⱼ − Pᵢ) + 2(pᵢ − Pᵢ). With
+    /// the zero reference it is twice the absolute pressure, which makes CMPS stiffer than MPS in
+    /// deep water and at impacts ([`super::stiffness`]). There it is taken as 2p̂ᵢ, the smallest
+    /// pressure of the neighbourhood: the unstable mode moves a whole neighbourhood (the rows at
+    /// a floor), while one particle's pressure spike, whose neighbours carry less, is no spring
+    /// of that stiffness — and limiting Δt by such spikes makes the still-water pressure noisier
+    /// (the source is γρ(n* − n0)/(n0Δt²)): 17 % error in the 2D hydrostatic tank with 2pᵢ.
+    fn stiffness_pressure(&self, stencil: &Stencil<'_, D>, pressure: &[f64], p_hat: &[f64]) -> f64 {
+        super::fluid_maximum(stencil, |i| match self.reference {
+            CmpsReference::Zero => 2.0 * p_hat[i],
+            CmpsReference::NeighbourMinimum => 2.0 * (pressure[i] - p_hat[i]),
+        })
+    }
 }
 
 #[cfg(test)]

@@ -7,6 +7,7 @@
 pub mod cmps;
 pub mod mps;
 pub mod sbv;
+pub mod stiffness;
 
 use rayon::prelude::*;
 
@@ -55,6 +56,16 @@ pub trait PressureGradient<const D: usize>: Send + Sync {
         reference: &LatticeReference,
         out: &mut [Vector<D>],
     );
+
+    /// P_s: the largest zeroth-order coefficient of the pair term over the fluid particles, the
+    /// stiffness that limits the time step ([`stiffness`]).
+    fn stiffness_pressure(&self, stencil: &Stencil<'_, D>, pressure: &[f64], p_hat: &[f64]) -> f64;
+}
+
+/// maxᵢ f(i) over the fluid particles (0 if none), in parallel; a maximum does not depend on
+/// the order of the reduction, so neither on the thread count.
+pub fn fluid_maximum<const D: usize>(stencil: &Stencil<'_, D>, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
+    (0..stencil.len()).into_par_iter().filter(|&i| stencil.kind[i] == Kind::Fluid).map(f).reduce(|| 0.0, f64::max)
 }
 
 /// The viscous acceleration ν∇²u at fluid particles.

@@ -40,6 +40,11 @@ impl<const D: usize> PressureGradient<D> for Mps {
             *grad *= scale;
         });
     }
+
+    /// pᵢ − p̂ᵢ: (pⱼ − p̂ᵢ) = (pⱼ − pᵢ) + (pᵢ − p̂ᵢ).
+    fn stiffness_pressure(&self, stencil: &Stencil<'_, D>, pressure: &[f64], p_hat: &[f64]) -> f64 {
+        super::fluid_maximum(stencil, |i| pressure[i] - p_hat[i])
+    }
 }
 
 /// The coefficient of eq 4 for one pair: (2d/(λ0 n0)) w(|r_ij|).

@@ -1,0 +1,189 @@
+//! The stress suite: water that falls, runs or is thrown onto walls and onto water, with both
+//! pressure gradients and every viscosity. Each scene must run to its end with no fluid particle
+//! faster than [`SPEED_MULTIPLE`] × its fastest free-fall speed, and with no pressure stage adding
+//! more than [`ENERGY_GAIN_SHARE`] of ½MU² (M the fluid's mass, U that free-fall speed).
+//!
+//! Regression of a 1.5 m column dropped 2.5 cm onto the floor, which exploded with CMPS
+//! (10⁶ m/s three steps after contact): the pair term (pᵢ + pⱼ) is a spring whose stiffness is
+//! the absolute pressure, and the impact pressure made it unstable at Δt = 10⁻³ s. Fixed by the
+//! pressure Courant limit (`cmps_core::operators::stiffness`); [`the_wide_drop_explodes_without_the_pressure_courant_limit`]
+//! shows the scenes reach the instability. The scenes run at l0 = 0.02 m with Δt up to 2·10⁻³ s
+//! (Courant 0.2 allows it), where a 1.5 m wide column dropped 2.5 cm explodes as the 0.01 m
+//! scene did at 10⁻³ s: the spring's ωΔt grows like √Δt/l0. docs/robustness.md has the table.
+
+use cmps_core::case::Case;
+use cmps_core::step::Simulation;
+use cmps_core::Error;
+use cmps_test_support::{vector, CaseToml};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+/// Fastest fluid particle over the fastest free-fall speed of the scene. Measured at most 6.5
+/// (the 1 m drop's splash at the floor's corners); the exploding runs reach 10⁴.
+const SPEED_MULTIPLE: f64 = 10.0;
+/// Largest single energy gain of a pressure stage, as a share of ½MU². Measured at most 0.09
+/// (MPS, the 1 m drop); the exploding runs reach 10⁷.
+const ENERGY_GAIN_SHARE: f64 = 0.25;
+const L0: f64 = 0.02;
+const G: f64 = 9.81;
+/// Time after the first contact that each scene runs on [s]: the impact and its first splash.
+const AFTER_CONTACT: f64 = 0.1;
+
+/// One scene: fluid boxes (min, max, velocity) in an open tank of the given inner size.
+#[derive(Clone, Debug)]
+struct Scene {
+    name: String,
+    tank: [f64; 2],
+    boxes: Vec<([f64; 2], [f64; 2], [f64; 2])>,
+    end: f64,
+}
+
+impl Scene {
+    /// √(|u0|² + 2g·top): the fastest speed a particle could reach falling from the top.
+    fn free_fall_speed(&self) -> f64 {
+        self.boxes.iter().map(|(_, max, u)| (u[0] * u[0] + u[1] * u[1] + 2.0 * G * max[1]).sqrt()).fold(0.0, f64::max)
+    }
+
+    fn mass(&self, l0: f64) -> f64 {
+        self.boxes.iter().map(|(min, max, _)| 1000.0 * ((max[0] - min[0]) / l0).round() * ((max[1] - min[1]) / l0).round() * l0 * l0).sum()
+    }
+
+    fn case(&self, l0: f64, gradient: &str, viscosity: &str, extra: &[(&str, &str)]) -> Case {
+        let margin = 6.0 * l0;
+        let mut toml = CaseToml::new(&[-margin, -margin], &[self.tank[0] + margin, self.tank[1] + margin], l0, self.end)
+            .set("fluid.gravity", "[0.0, -9.81]")
+            .tank(&[0.0, 0.0], &self.tank);
+        for (min, max, u) in &self.boxes {
+            toml = toml.fluid_box(min, max);
+            if u != &[0.0, 0.0] {
+                toml = toml.set("fluid.region.velocity", vector(u));
+            }
+        }
+        let mut toml = toml
+            .set("method.pressure_gradient", format!("\"{gradient}\""))
+            .set("method.viscosity", format!("\"{viscosity}\""))
+            .set("time.dt_max", "2.0e-3")
+            .set("output.interval", "1.0");
+        for (key, value) in extra {
+            toml = toml.set(key, value);
+        }
+        Case::from_toml_str(&toml.to_string()).unwrap_or_else(|e| panic!("{}: {e}", self.name))
+    }
+}
+
+/// A column of width w and height h with its lower left corner at (x, y).
+fn column(x: f64, y: f64, w: f64, h: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+    ([x, y], [x + w, y + h], [0.0, 0.0])
+}
+
+fn fall_time(height: f64) -> f64 {
+    (2.0 * height / G).sqrt()
+}
+
+fn scenes() -> Vec<Scene> {
+    let mut v = Vec::new();
+    for gap in [0.5, 1.25, 5.0, 25.0] {
+        let h = gap * L0;
+        v.push(Scene { name: format!("drop onto the floor, gap {gap} l0"), tank: [2.1, h + 0.8], boxes: vec![column(0.3, h, 1.5, 0.5)], end: fall_time(h) + AFTER_CONTACT });
+    }
+    v.push(Scene {
+        name: "drop into still water, 0.3 m".into(),
+        tank: [2.0, 1.3],
+        boxes: vec![column(0.0, 0.0, 2.0, 0.3), column(0.7, 0.6, 0.6, 0.4)],
+        end: fall_time(0.3) + AFTER_CONTACT,
+    });
+    for gap in [0.5, 1.0, 3.0] {
+        v.push(Scene {
+            name: format!("column released at a wall, gap {gap} l0"),
+            tank: [1.5, 1.0],
+            boxes: vec![column(gap * L0, 0.0, 0.4, 0.8)],
+            end: 0.25,
+        });
+    }
+    v.push(Scene {
+        name: "two columns colliding".into(),
+        tank: [1.6, 0.8],
+        boxes: vec![column(0.0, 0.0, 0.3, 0.6), column(1.3, 0.0, 0.3, 0.6)],
+        end: 0.45,
+    });
+    v.push(Scene {
+        name: "jet at 3 m/s on a vertical wall".into(),
+        tank: [1.0, 0.8],
+        boxes: vec![([0.3, 0.2], [0.7, 0.4], [3.0, 0.0])],
+        end: 0.3 / 3.0 + AFTER_CONTACT,
+    });
+    v
+}
+
+/// The worst of one run: max speed / free-fall speed and largest pressure-stage gain / ½MU².
+fn run(scene: &Scene, case: &Case) -> Result<(f64, f64), Error> {
+    let u = scene.free_fall_speed();
+    let scale = 0.5 * scene.mass(case.particles.spacing) * u * u;
+    let mut simulation = Simulation::<2>::new(case)?;
+    let (mut speed, mut gain) = (0.0f64, 0.0f64);
+    simulation.run_until(scene.end, |s| {
+        let d = s.diagnostics();
+        speed = speed.max(d.max_speed);
+        gain = gain.max(d.energy_budget.pressure);
+        Ok(())
+    })?;
+    Ok((speed / u, gain / scale))
+}
+
+fn check(runs: Vec<(Scene, &str, &str)>) {
+    let rows: Vec<String> = runs
+        .par_iter()
+        .map(|(scene, gradient, viscosity)| {
+            let case = scene.case(L0, gradient, viscosity, &[]);
+            let (speed, gain) = run(scene, &case).unwrap_or_else(|e| panic!("{} ({gradient}, {viscosity}): {e}", scene.name));
+            let row = format!("| {} | {gradient}, {viscosity} | {speed:.2} | {gain:.4} |", scene.name);
+            assert!(speed <= SPEED_MULTIPLE, "{row}: max speed {speed:.2} × free fall > {SPEED_MULTIPLE}");
+            assert!(gain <= ENERGY_GAIN_SHARE, "{row}: pressure stage gain {gain:.4} of ½MU² > {ENERGY_GAIN_SHARE}");
+            row
+        })
+        .collect();
+    println!("| scene | scheme | max speed / free fall | largest pressure gain / ½MU² |\n|---|---|---|---|");
+    rows.iter().for_each(|r| println!("{r}"));
+}
+
+#[test]
+fn every_scene_runs_with_both_gradients_and_the_laplacian_viscosity() {
+    check(scenes().into_iter().flat_map(|s| [(s.clone(), "mps", "laplacian"), (s, "cmps", "laplacian")]).collect());
+}
+
+#[test]
+fn the_impact_scenes_run_with_every_viscosity() {
+    let impacts: Vec<Scene> = scenes().into_iter().filter(|s| s.name.contains("gap 1.25") || s.name.contains("jet")).collect();
+    check(impacts.into_iter().flat_map(|s| ["mps", "cmps"].into_iter().flat_map(move |g| ["strain-based", "none"].map(|v| (s.clone(), g, v)))).collect());
+}
+
+#[test]
+fn seeded_random_scenes_run() {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    let runs: Vec<(Scene, &str, &str)> = (0..24)
+        .map(|k| {
+            let (w, h) = (rng.random_range(0.2..1.2), rng.random_range(0.2..0.6));
+            let gap = rng.random_range(0.5..10.0) * L0;
+            let wall_gap = rng.random_range(0.5..3.0) * L0;
+            let scene = Scene {
+                name: format!("random {k}: {w:.2} × {h:.2} m, {:.1} l0 up, {:.1} l0 from the wall", gap / L0, wall_gap / L0),
+                tank: [w + 0.6, gap + h + 0.3],
+                boxes: vec![column(wall_gap, gap, w, h)],
+                end: fall_time(gap) + AFTER_CONTACT,
+            };
+            (scene, ["mps", "cmps"][k % 2], ["laplacian", "strain-based", "none"][k % 3])
+        })
+        .collect();
+    check(runs);
+}
+
+#[test]
+fn the_wide_drop_explodes_without_the_pressure_courant_limit() {
+    let scene = scenes().into_iter().find(|s| s.name.contains("gap 1.25")).expect("the 1.25 l0 drop");
+    let case = scene.case(L0, "cmps", "laplacian", &[("time.pressure_courant", "0.0")]);
+    match run(&scene, &case) {
+        Err(Error::Diverged { .. } | Error::TimeStepTooSmall { .. }) => {}
+        other => panic!("expected the run to diverge without the limit, got {other:?}"),
+    }
+}
