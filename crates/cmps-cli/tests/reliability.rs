@@ -236,3 +236,24 @@ fn a_time_step_below_its_floor_fails_with_the_step() {
     assert!(stderr.contains("step 0 ") && stderr.contains("fell below time.dt_min"), "{stderr}");
     assert_eq!(read_times(&out.join("particles.vtkhdf")).unwrap(), vec![0.0], "the initial frame stays readable");
 }
+
+/// Steps within which an absurd time step must be caught: the first step moves the column by
+/// a fifth of its height, and the second's pressure stage throws it apart.
+const DIVERGED_WITHIN_STEPS: usize = 5;
+
+#[test]
+fn an_absurd_time_step_stops_as_diverged_and_the_last_frame_shows_it() {
+    // Courant 20 with Δt up to 0.02 s and no pressure Courant limit: the scheme cannot hold.
+    let out = temp_dir("diverged");
+    let absurd = ["--set", "time.courant=20.0", "--set", "time.dt_max=0.02", "--set", "time.pressure_courant=0.0", "--set", "output.interval=1.0"];
+    let stderr = finish(cmps_run(&out, &absurd).output().unwrap(), "absurd time step", RUN_FAILED);
+    assert!(stderr.contains("the run has diverged") && stderr.contains("particle "), "{stderr}");
+    let rows = csv_rows(&out);
+    assert!(rows <= DIVERGED_WITHIN_STEPS + 1, "stopped after {} steps: {stderr}", rows - 1);
+    let step = format!("step {} ", rows - 1);
+    assert!(stderr.contains(&step), "the message names the last row's step ({step}): {stderr}");
+    let times = read_times(&out.join("particles.vtkhdf")).unwrap();
+    assert_eq!(times.len(), 2, "the initial frame and the one of the diverged state: {times:?}");
+    let frame = read_frame(&out.join("particles.vtkhdf"), 1).unwrap();
+    assert!(frame.velocity.iter().flatten().all(|v| v.is_finite()), "the diverged frame is readable and finite");
+}

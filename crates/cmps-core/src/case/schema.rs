@@ -465,7 +465,7 @@ pub struct Time {
     #[serde(default = "default_diffusion_number")]
     pub diffusion_number: f64,
     /// Pressure Courant number C_p in Δt ≤ C_p·l0·√(ρ/P_s), P_s the largest stiffness pressure
-    /// of the pressure gradient (2pᵢ for CMPS, pᵢ − p̂ᵢ for MPS; see `operators::stiffness`).
+    /// of the pressure gradient (2p̂ᵢ for CMPS, pᵢ − p̂ᵢ for MPS; see `operators::stiffness`).
     /// A step whose solve breaks it is taken again with a smaller Δt. Default 0.5; 0 disables.
     #[serde(default = "default_pressure_courant")]
     pub pressure_courant: f64,

@@ -10,7 +10,10 @@
 //! −P_sᵢ mᵢ/ρ pushes it back. The term is a spring of angular frequency ω ≈ √(k P_s/ρ)/l0, and
 //! the explicit corrector is stable only for ωΔt < 2:
 //!
-//! Δt ≤ C_p · l0 · √(ρ / P_s),   P_s = maxᵢ P_sᵢ over the fluid particles.
+//! Δt ≤ C_p · l0 · √(ρ / P_s),   P_s = maxᵢ P_sᵢ over the fluid particles
+//!
+//! (for CMPS with 2p̂ᵢ in place of 2pᵢ, see `Cmps::stiffness_pressure`). C_p = 0.5 keeps the
+//! stress scenes of tests/stress.rs stable; 1.0 lets the 1.5 m wide drop explode.
 //!
 //! For MPS, P_s is a pressure *difference* across one neighbourhood, of order |∇p|·r_e. For CMPS
 //! it is twice the *absolute* pressure, so the spring stiffens with the depth of the water, and
