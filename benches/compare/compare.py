@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Side-by-side race on one machine, in one invocation: SPlisHSPlasH (DFSPH, its 2D dam break
-DamBreakModel_2D.json) against cmps (MPS and CMPS) on a dam break of the same geometry — a
-1.5 m × 1.5 m water column in the corner of a 4 m × 4 m tank, particle radius 0.005 m (cmps
-spacing 0.01 m), 1 s simulated — on one thread and on two. Prints wall time of the time loop,
-steps, particle-steps per second, and the ratios cmps / SPlisHSPlasH.
+DamBreakModel_2D.json) against cmps (MPS and CMPS) from the same initial state — a 1.5 m ×
+1.5 m water column 2.5 cm above the floor and 2.5 cm from the left wall of a 4 m × 4 m tank,
+cmps running cases/dam_break_splishsplash_2d.toml — at particle radius 0.005 m (cmps spacing
+0.01 m), 1 s simulated, on one thread and on two. Prints wall time of the time loop, steps,
+particle-steps per second, and the ratios cmps / SPlisHSPlasH.
 
     python benches/compare/compare.py            # the full race (≈ 1 h on two cores)
     python benches/compare/compare.py --tiny     # coarse and short: what CI runs
@@ -30,50 +31,82 @@ import tempfile
 import time
 from pathlib import Path
 
+try:
+    import tomllib  # Python 3.11+
+except ImportError:
+    import tomli as tomllib
+
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 VENV = Path(os.environ.get("CMPS_COMPARE_VENV", Path.home() / ".cache" / "cmps-compare" / "venv"))
 
-# The SPlisHSPlasH scene's geometry (DamBreakModel_2D.json): UnitBox scaled 4 × 4 and lifted
-# by 2 m is the tank x ∈ [−2, 2], y ∈ [0, 4]; the fluid block spans x ∈ [−2, −0.5], y ∈ [0, 1.5].
-# cmps puts the tank's inner corner at the origin.
-TANK = 4.0
-COLUMN = 1.5
+# The race's geometry lives in one place, the cmps case below; cmps runs it with overrides of
+# spacing, end time, method and output interval. SPlisHSPlasH's scene (data/Scenes/
+# DamBreakModel_2D.json of pysplishsplash 2.19) says: the tank is models/UnitBox.obj (the cube
+# [-0.5, 0.5]^3) scaled [4, 4, 1] and translated [0, 2, 0], i.e. x in [-2, 2], y in [0, 4]
+# (boundary by volume map on its inner face: mapInvert, mapThickness 0); one FluidBlock from
+# start [-2, 0] to end [-0.5, 1.5], translated [0.025, 0.025], i.e. x in [-1.975, -0.475],
+# y in [0.025, 1.525]; particleRadius 0.025 (spacing 0.05; the race sets it). The cmps case is
+# the same scene shifted by +2 m in x: tank [0, 4]^2 (open at the top, which the water does not
+# reach in 1 s), region box [0.025, 0.025]-[1.525, 1.525].
+# check_geometry() compares the two whenever SPlisHSPlasH is installed. One difference remains,
+# in how the box is sampled: SPlisHSPlasH puts its first and last particle centres one diameter
+# inside the block (149 x 149 particles at radius 0.005, water 1.49 m wide, its base 3.0 cm up),
+# cmps fills the box exactly, centres half a spacing inside (150 x 150, 1.50 m, base 2.5 cm up).
+CASE = ROOT / "cases" / "dam_break_splishsplash_2d.toml"
+SCENE = "DamBreakModel_2D.json"
 
 FULL = {"radius": 0.005, "end": 1.0}
 # --tiny: the scene's own radius (0.025 m, spacing 0.05 m, ≈ 900 fluid particles) for 0.05 s.
 TINY = {"radius": 0.025, "end": 0.05}
 
 
-def cmps_case(spacing, end, method):
-    """The cmps dam break of the SPlisHSPlasH geometry (defaults elsewhere: water, MPS textbook
-    parameters, Courant 0.2)."""
+def read_case():
+    with open(CASE, "rb") as f:
+        return tomllib.load(f)
+
+
+def cmps_overrides(case, spacing, end, method):
+    """`cmps run` overrides: spacing, end time, method, one frame at the end, and a domain box
+    widened to 6 spacings beyond the tank where the case's (sized for its own spacing) is too
+    tight for the wall's dummy layers."""
+    (tank,) = [w["tank"] for w in case["wall"] if "tank" in w]
     margin = 6 * spacing
-    return f"""schema_version = 1
-[meta]
-name = "compare_dam_break_{method}"
-description = "SPlisHSPlasH DamBreakModel_2D geometry: {COLUMN} m column in a {TANK} m tank"
-[domain]
-dimension = 2
-min = [{-margin}, {-margin}]
-max = [{TANK + margin}, {TANK + margin}]
-[particles]
-spacing = {spacing}
-[fluid]
-gravity = [0.0, -9.81]
-[[fluid.region]]
-shape = "box"
-min = [0.0, 0.0]
-max = [{COLUMN}, {COLUMN}]
-[[wall]]
-tank = {{ min = [0.0, 0.0], max = [{TANK}, {TANK}] }}
-[method]
-pressure_gradient = "{method}"
-[time]
-end = {end}
-[output]
-interval = {end}
-"""
+    low = [min(d, round(t - margin, 9)) for d, t in zip(case["domain"]["min"], tank["min"])]
+    high = [max(d, round(t + margin, 9)) for d, t in zip(case["domain"]["max"], tank["max"])]
+    sets = {
+        "particles.spacing": spacing,
+        "time.end": end,
+        "method.pressure_gradient": f'"{method}"',
+        "output.interval": end,
+        "domain.min": f"[{low[0]}, {low[1]}]",
+        "domain.max": f"[{high[0]}, {high[1]}]",
+    }
+    return [arg for key, value in sets.items() for arg in ("--set", f"{key}={value}")]
+
+
+def check_geometry(case, python):
+    """Compares SPlisHSPlasH's scene with the cmps case (tank and fluid block, shifted so the
+    tanks' inner lower-left corners meet); prints what it finds, returns True if they agree."""
+    data = python.parent / "data"
+    with open(data / "Scenes" / SCENE) as f:
+        scene = json.load(f)
+    (box,) = [b for b in scene["RigidBodies"] if b.get("isWall")]
+    with open(data / "models" / Path(box["geometryFile"]).name) as f:
+        vertices = [[float(v) for v in line.split()[1:3]] for line in f if line.startswith("v ")]
+    tank = [[min(v[k] for v in vertices) * box["scale"][k] + box["translation"][k] for k in range(2)],
+            [max(v[k] for v in vertices) * box["scale"][k] + box["translation"][k] for k in range(2)]]
+    (block,) = scene["FluidBlocks"]
+    fluid = [[block[end][k] * block["scale"][k] + block["translation"][k] for k in range(2)] for end in ("start", "end")]
+    shift = tank[0]
+    sph = {key: [[round(x - s, 9) for x, s in zip(c, shift)] for c in corners] for key, corners in (("tank", tank), ("block", fluid))}
+    (cmps_tank,) = [w["tank"] for w in case["wall"] if "tank" in w]
+    (region,) = case["fluid"]["region"]
+    ours = {"tank": [cmps_tank["min"], cmps_tank["max"]], "block": [region["min"], region["max"]]}
+    agree = all(abs(a - b) < 1e-9 for key in sph for c, d in zip(sph[key], ours[key]) for a, b in zip(c, d))
+    print(f"== geometry: SPlisHSPlasH {SCENE} (shifted by {[round(-s, 9) + 0.0 for s in shift]}) tank {sph['tank']}, block {sph['block']}; "
+          f"{CASE.name} tank {ours['tank']}, block {ours['block']}: {'same' if agree else 'DIFFERENT'} ==", flush=True)
+    return agree
 
 
 def target_dir():
@@ -87,13 +120,12 @@ def build_cmps():
     return target_dir() / "release" / "cmps"
 
 
-def run_cmps(binary, spacing, end, method, threads, work):
-    case = work / f"cmps_{method}.toml"
-    case.write_text(cmps_case(spacing, end, method))
+def run_cmps(binary, case, spacing, end, method, threads, work):
     out = work / f"out_{method}_t{threads}"
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
     started = time.perf_counter()
-    subprocess.run([str(binary), "run", str(case), "--out", str(out), "-q"], env=env, check=True)
+    command = [str(binary), "run", str(CASE), "--out", str(out), "-q", *cmps_overrides(case, spacing, end, method)]
+    subprocess.run(command, env=env, check=True)
     total = time.perf_counter() - started
     with open(out / "diagnostics.csv") as f:
         rows = list(csv.DictReader(f))[1:]  # the first row is the initial state
@@ -200,9 +232,12 @@ def main():
     threads = [int(t) for t in args.threads.split(",")]
     spacing = 2 * setup["radius"]
 
+    case = read_case()
     python, env, why = (None, None, "--no-sph given") if args.no_sph else sph_python()
     if why:
         print(f"SPlisHSPlasH skipped: {why}. Running the cmps half only.", flush=True)
+    else:
+        check_geometry(case, python)
     binary = build_cmps()
     results = []
     with tempfile.TemporaryDirectory(prefix="cmps-compare-") as tmp:
@@ -216,7 +251,7 @@ def main():
                     print(f"SPlisHSPlasH run failed (status {e.returncode}): {(e.stderr or '').strip()[-300:]}", flush=True)
             for method in args.methods.split(","):
                 print(f"== cmps {method}, spacing {spacing} m, {setup['end']} s, {t} thread(s) ==", flush=True)
-                results.append(run_cmps(binary, spacing, setup["end"], method, t, work))
+                results.append(run_cmps(binary, case, spacing, setup["end"], method, t, work))
     print()
     print_table(results)
     if args.json:
