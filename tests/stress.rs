@@ -19,12 +19,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-/// Fastest fluid particle over the fastest free-fall speed of the scene. Measured at most 6.5
-/// (the 1 m drop's splash at the floor's corners); the exploding runs reach 10⁴.
-const SPEED_MULTIPLE: f64 = 10.0;
-/// Largest single energy gain of a pressure stage, as a share of ½MU². Measured at most 0.09
-/// (MPS, the 1 m drop); the exploding runs reach 10⁷.
-const ENERGY_GAIN_SHARE: f64 = 0.25;
+/// Fastest fluid particle over the fastest free-fall speed of the scene. Measured at most 3.1
+/// (the 25 l0 drop's splash at the floor's corners), bound with a 60 % margin; the exploding
+/// runs reach 10⁴.
+const SPEED_MULTIPLE: f64 = 5.0;
+/// Largest single energy gain of a pressure stage, as a share of ½MU². Measured at most 0.058
+/// (MPS, the 25 l0 drop), bound with a 70 % margin; the exploding runs reach 10⁷.
+const ENERGY_GAIN_SHARE: f64 = 0.1;
 const L0: f64 = 0.02;
 const G: f64 = 9.81;
 /// Time after the first contact that each scene runs on [s]: the impact and its first splash.
