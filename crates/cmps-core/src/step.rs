@@ -486,16 +486,14 @@ fn divergence_bounds<const D: usize>(case: &Case, particles: &Particles<D>) -> D
     let max_speed = d.max_speed.unwrap_or(if u > 0.0 { d.speed_factor * u } else { f64::INFINITY });
     let fluid_mass = particles.fluid_count() as f64 * case.fluid.density * case.particles.spacing.powi(D as i32);
     let pressure_energy_gain = if u > 0.0 { d.pressure_energy_gain * 0.5 * fluid_mass * u * u } else { f64::INFINITY };
-    let dt_min = case.time.dt_min.unwrap_or(if max_speed.is_finite() {
-        case.time.courant * case.particles.spacing / max_speed
-    } else {
-        DT_MIN_WITHOUT_SPEED * case.time.dt_max
-    });
+    let dt_min = case.time.dt_min.unwrap_or((case.time.courant * case.particles.spacing / max_speed).min(DT_MIN_OF_DT_MAX * case.time.dt_max));
     DivergenceBounds { max_speed, pressure_energy_gain, dt_min }
 }
 
-/// The default `time.dt_min` of a case with no reference speed, as a fraction of `dt_max`.
-const DT_MIN_WITHOUT_SPEED: f64 = 1e-6;
+/// The default `time.dt_min` is at most this fraction of `dt_max`: slow flows (a Couette lid at
+/// 5 mm/s, a weakly driven Poiseuille channel) have a speed bound whose Courant step exceeds
+/// their diffusion-limited Δt.
+const DT_MIN_OF_DT_MAX: f64 = 1e-3;
 
 /// The change of `mark` to `now`, which becomes the new mark.
 fn since(mark: &mut f64, now: f64) -> f64 {
