@@ -41,17 +41,15 @@ fn read_data(path: &str) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Simulated front history (T, Z) of the case file `path` at spacing `l0` up to time `end`,
-/// with further `overrides`.
-fn front_history(path: &str, l0: f64, method: &str, end: f64, scaling: &Scaling, overrides: &[(&str, String)]) -> Vec<(f64, f64)> {
+/// Simulated front history (T, Z) of the case file `path` at spacing `l0` up to time `end`.
+fn front_history(path: &str, l0: f64, method: &str, end: f64, scaling: &Scaling) -> Vec<(f64, f64)> {
     let text = std::fs::read_to_string(path).expect("case file");
-    let mut all = vec![
+    let overrides = [
         ("particles.spacing".to_string(), l0.to_string()),
         ("time.end".to_string(), end.to_string()),
         ("method.pressure_gradient".to_string(), format!("\"{method}\"")),
     ];
-    all.extend(overrides.iter().map(|(k, v)| (k.to_string(), v.clone())));
-    let case = Case::from_toml_str_with_overrides(&text, &all).expect("valid case");
+    let case = Case::from_toml_str_with_overrides(&text, &overrides).expect("valid case");
     let Scaling { big_l, t_land } = *scaling;
     let time_scale = (2.0 * G / big_l).sqrt();
     let mut sim = Simulation::<2>::new(&case).expect("simulation");
@@ -91,7 +89,7 @@ fn surge_front_follows_the_experiments() {
     let scaling = Scaling { big_l: 0.146, t_land: 0.0 };
     for method in ["mps", "cmps"] {
         let l0 = std::env::var("CMPS_DAM_BREAK_SPACING").ok().and_then(|v| v.parse().ok()).unwrap_or(CI_SPACING);
-        let history = front_history("cases/dam_break_2d.toml", l0, method, 0.3, &scaling, &[]);
+        let history = front_history("cases/dam_break_2d.toml", l0, method, 0.3, &scaling);
         let rms_k = rms_error(&history, &koshizuka);
         let rms_m = rms_error(&history, &martin_moyce);
         println!("{method}: front RMS error vs Koshizuka 1995: {rms_k:.3} L; vs Martin & Moyce 1952: {rms_m:.3} a");
@@ -133,16 +131,13 @@ fn splishsplash_scene_surge_front_follows_koshizuka() {
     let koshizuka = read_data("tests/data/koshizuka_1995_dam_break_front.csv");
     let l0 = std::env::var("CMPS_SPLISHSPLASH_SPACING").ok().and_then(|v| v.parse().ok()).unwrap_or(SPLISHSPLASH_CI_SPACING);
     let scaling = Scaling { big_l: SPLISHSPLASH_L, t_land: (2.0 * SPLISHSPLASH_DROP / G).sqrt() };
-    // The case's domain margin (6 cm) fits the wall's dummy layers at its own 1 cm spacing only.
-    let margin = 6.0 * l0;
-    let domain = [("domain.min", format!("[{}, {}]", -margin, -margin)), ("domain.max", format!("[{}, {}]", SPLISHSPLASH_TANK + margin, SPLISHSPLASH_TANK + margin))];
     // The tank is 4 m = 2.67 L wide (the experiment's, 4 L): the front meets the far wall at
     // T ≈ 1.9, so only the data whose front is still inside the tank is used (T ≤ 2.32).
     let koshizuka: Vec<(f64, f64)> = koshizuka.into_iter().filter(|(_, z)| *z < SPLISHSPLASH_TANK / SPLISHSPLASH_L).collect();
     let t_last = koshizuka.last().expect("data").0;
     let end = scaling.t_land + t_last / (2.0 * G / SPLISHSPLASH_L).sqrt() + 0.02;
     for method in ["mps", "cmps"] {
-        let history = front_history("cases/dam_break_splishsplash_2d.toml", l0, method, end, &scaling, &domain);
+        let history = front_history("cases/dam_break_splishsplash_2d.toml", l0, method, end, &scaling);
         let rms_k = rms_error(&history, &koshizuka);
         println!("{method}: l0 = {l0}: front RMS error vs Koshizuka 1995: {rms_k:.3} L");
         for (t, z) in &koshizuka {

@@ -46,10 +46,6 @@ impl Scene {
         self.boxes.iter().map(|(_, max, u)| (u[0] * u[0] + u[1] * u[1] + 2.0 * G * max[1]).sqrt()).fold(0.0, f64::max)
     }
 
-    fn mass(&self, l0: f64) -> f64 {
-        self.boxes.iter().map(|(min, max, _)| 1000.0 * ((max[0] - min[0]) / l0).round() * ((max[1] - min[1]) / l0).round() * l0 * l0).sum()
-    }
-
     fn case(&self, l0: f64, gradient: &str, viscosity: &str, extra: &[(&str, &str)]) -> Case {
         let margin = 6.0 * l0;
         let mut toml = CaseToml::new(&[-margin, -margin], &[self.tank[0] + margin, self.tank[1] + margin], l0, self.end)
@@ -120,8 +116,8 @@ fn scenes() -> Vec<Scene> {
 /// The worst of one run: max speed / free-fall speed and largest pressure-stage gain / ½MU².
 fn run(scene: &Scene, case: &Case) -> Result<(f64, f64), Error> {
     let u = scene.free_fall_speed();
-    let scale = 0.5 * scene.mass(case.particles.spacing) * u * u;
     let mut simulation = Simulation::<2>::new(case)?;
+    let scale = 0.5 * simulation.mass() * simulation.particles.fluid_count() as f64 * u * u;
     let (mut speed, mut gain) = (0.0f64, 0.0f64);
     simulation.run_until(scene.end, |s| {
         let d = s.diagnostics();

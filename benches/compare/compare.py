@@ -66,21 +66,13 @@ def read_case():
         return tomllib.load(f)
 
 
-def cmps_overrides(case, spacing, end, method):
-    """`cmps run` overrides: spacing, end time, method, one frame at the end, and a domain box
-    widened to 6 spacings beyond the tank where the case's (sized for its own spacing) is too
-    tight for the wall's dummy layers."""
-    (tank,) = [w["tank"] for w in case["wall"] if "tank" in w]
-    margin = 6 * spacing
-    low = [min(d, round(t - margin, 9)) for d, t in zip(case["domain"]["min"], tank["min"])]
-    high = [max(d, round(t + margin, 9)) for d, t in zip(case["domain"]["max"], tank["max"])]
+def cmps_overrides(spacing, end, method):
+    """`cmps run` overrides: spacing, end time, method and one frame at the end."""
     sets = {
         "particles.spacing": spacing,
         "time.end": end,
         "method.pressure_gradient": f'"{method}"',
         "output.interval": end,
-        "domain.min": f"[{low[0]}, {low[1]}]",
-        "domain.max": f"[{high[0]}, {high[1]}]",
     }
     return [arg for key, value in sets.items() for arg in ("--set", f"{key}={value}")]
 
@@ -120,11 +112,11 @@ def build_cmps():
     return target_dir() / "release" / "cmps"
 
 
-def run_cmps(binary, case, spacing, end, method, threads, work):
+def run_cmps(binary, spacing, end, method, threads, work):
     out = work / f"out_{method}_t{threads}"
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
     started = time.perf_counter()
-    command = [str(binary), "run", str(CASE), "--out", str(out), "-q", *cmps_overrides(case, spacing, end, method)]
+    command = [str(binary), "run", str(CASE), "--out", str(out), "-q", *cmps_overrides(spacing, end, method)]
     subprocess.run(command, env=env, check=True)
     total = time.perf_counter() - started
     with open(out / "diagnostics.csv") as f:
@@ -251,7 +243,7 @@ def main():
                     print(f"SPlisHSPlasH run failed (status {e.returncode}): {(e.stderr or '').strip()[-300:]}", flush=True)
             for method in args.methods.split(","):
                 print(f"== cmps {method}, spacing {spacing} m, {setup['end']} s, {t} thread(s) ==", flush=True)
-                results.append(run_cmps(binary, case, spacing, setup["end"], method, t, work))
+                results.append(run_cmps(binary, spacing, setup["end"], method, t, work))
     print()
     print_table(results)
     if args.json:

@@ -287,7 +287,7 @@ impl Run {
     /// check, so the failure can be seen.
     pub fn step(&mut self) -> Result<Diagnostics> {
         let row = match self.simulation.step() {
-            Ok(row) => row.clone(),
+            Ok(row) => row,
             Err(e @ Error::Diverged { .. }) => {
                 self.diagnostics.write_row(&self.simulation.diagnostics().values())?;
                 self.simulation.write_frame(&mut self.frames)?;

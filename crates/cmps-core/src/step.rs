@@ -48,13 +48,13 @@ struct Scratch<const D: usize> {
 
 /// The bounds beyond which a run has diverged (`[divergence]`, `time.dt_min`), resolved once.
 #[derive(Clone, Copy, Debug)]
-pub struct DivergenceBounds {
+struct DivergenceBounds {
     /// [m/s]; infinite when the case has no reference speed (no gravity, nothing moving).
-    pub max_speed: f64,
+    max_speed: f64,
     /// Largest energy one pressure stage may add [J].
-    pub pressure_energy_gain: f64,
+    pressure_energy_gain: f64,
     /// [s].
-    pub dt_min: f64,
+    dt_min: f64,
 }
 
 /// One pass of stages 1–10.
@@ -173,7 +173,7 @@ impl<const D: usize> Simulation<D> {
             removed: 0,
             last: Diagnostics::default(),
             stiffness_pressure: 0.0,
-            bounds: divergence_bounds(case, &particles),
+            bounds: divergence_bounds(case, &particles, g),
             scratch: Scratch::default(),
             particles: Particles::default(),
             wavemakers,
@@ -222,9 +222,6 @@ impl<const D: usize> Simulation<D> {
     /// Diagnostics of the last step (or of the initial state).
     pub fn diagnostics(&self) -> &Diagnostics {
         &self.last
-    }
-    pub fn divergence_bounds(&self) -> &DivergenceBounds {
-        &self.bounds
     }
 
     /// The next time step: Courant, pressure Courant (of the last step's stiffness pressure),
@@ -478,9 +475,9 @@ impl<const D: usize> Simulation<D> {
 /// The bounds of `[divergence]` and the default `time.dt_min`, from the case and its initial
 /// particles: U = max(√(2|g|L), the fastest initial speed of any particle), L the largest
 /// extent of the domain box. A wavemaker's paddle, at most √(g(h0 + H0)), stays below √(2|g|L).
-fn divergence_bounds<const D: usize>(case: &Case, particles: &Particles<D>) -> DivergenceBounds {
+/// `g` is |g| [m/s²].
+fn divergence_bounds<const D: usize>(case: &Case, particles: &Particles<D>, g: f64) -> DivergenceBounds {
     let d = &case.divergence;
-    let g = case.fluid.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
     let extent = case.domain.min.iter().zip(&case.domain.max).map(|(a, b)| b - a).fold(0.0, f64::max);
     let u = (2.0 * g * extent).sqrt().max(diagnostics::max_speed(particles, |_| true).0);
     let max_speed = d.max_speed.unwrap_or(if u > 0.0 { d.speed_factor * u } else { f64::INFINITY });

@@ -458,7 +458,7 @@ pub struct Time {
     pub dt_max: f64,
     /// Smallest time step [s]: a run needing less has diverged and stops (exit 1). Default:
     /// the Courant step at the divergence speed bound, courant·l0/`divergence.max_speed`, or
-    /// 10⁻³·dt_max if that is smaller (`step::DivergenceBounds`).
+    /// 10⁻³·dt_max if that is smaller (`step::divergence_bounds`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dt_min: Option<f64>,
     /// Diffusion number in Δt ≤ D·l0²/ν. Default 0.125.
