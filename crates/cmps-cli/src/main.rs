@@ -6,9 +6,9 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use clap::{Parser, Subcommand};
-use cmps_core::case::Case;
-use cmps_core::diagnostics::Diagnostics;
-use cmps_core::run::{AnySimulation, Run};
+use cmps_core::setup::case::Case;
+use cmps_core::analysis::diagnostics::Diagnostics;
+use cmps_core::io::run::{AnySimulation, Run};
 use cmps_core::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -164,13 +164,13 @@ struct Source<'a> {
 
 impl Source<'_> {
     /// `FILE:LINE: `key`: message`, with the line from the TOML parser's spans
-    /// ([`cmps_core::case::key_line`]), or `FILE (--set KEY)` for a key given on the command line.
+    /// ([`cmps_core::setup::case::key_line`]), or `FILE (--set KEY)` for a key given on the command line.
     fn locate(&self, key: &str, message: &str) -> String {
         let dotted = key.replace('[', ".").replace(']', "");
         let set = self.overrides.iter().find(|(k, _)| {
             dotted == *k || dotted.starts_with(&format!("{k}.")) || k.starts_with(&format!("{dotted}."))
         });
-        let place = match (set, cmps_core::case::key_line(self.text, key)) {
+        let place = match (set, cmps_core::setup::case::key_line(self.text, key)) {
             (Some((k, _)), _) => format!("{} (--set {k})", self.path.display()),
             (None, Some(line)) => format!("{}:{line}", self.path.display()),
             (None, None) => self.path.display().to_string(),
@@ -204,14 +204,14 @@ impl Source<'_> {
 }
 
 fn breaking(dir: &Path) -> Result<(), Failure> {
-    let rows = cmps_core::run::remeasure_breaking(dir)?;
+    let rows = cmps_core::io::run::remeasure_breaking(dir)?;
     say!("{}: {rows} frames measured", dir.join("breaking.csv").display());
     Ok(())
 }
 
 fn gauges(dir: &Path, at: &[f64], output: Option<PathBuf>) -> Result<(), Failure> {
     let path = output.unwrap_or_else(|| dir.join("gauges_frames.csv"));
-    let rows = cmps_core::run::remeasure_gauges(dir, at, &path)?;
+    let rows = cmps_core::io::run::remeasure_gauges(dir, at, &path)?;
     say!("{}: {} gauges on {rows} frames", path.display(), at.len());
     Ok(())
 }
@@ -221,7 +221,7 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), Failure> {
     let text = read(path)?;
     let source = Source { path, text: &text, overrides: &overrides };
     let case = source.case()?;
-    let particles = cmps_core::run::AnySimulation::new(&case).map_err(|e| source.error(e))?.particle_count();
+    let particles = cmps_core::io::run::AnySimulation::new(&case).map_err(|e| source.error(e))?.particle_count();
     say!(
         "{}: ok ({}D, {particles} particles, l0 = {} m, end = {} s)",
         path.display(),

@@ -3,7 +3,7 @@
 //! Particles are discs of diameter l0 (so the lattice shows as touching discs), coloured by
 //! pressure or speed (viridis, over a colour bar) or by kind; fluid is drawn over walls. Only 2D
 //! runs are drawn: a 3D run is refused (exit 2). Drawing lives here, outside the numerics; the
-//! frames come from [`cmps_core::output::read_frame`].
+//! frames come from [`cmps_core::io::read_frame`].
 
 mod canvas;
 mod colour;

@@ -19,7 +19,7 @@ fn run_writes_frames_diagnostics_and_the_case_as_run() {
     let as_run = std::fs::read_to_string(out.join("case.toml")).unwrap();
     assert!(as_run.contains("spacing = 0.01"), "overrides are in the case as run");
     assert!(as_run.contains("source_relaxation"), "defaults are written out");
-    let times = cmps_core::output::read_times(&out.join("particles.vtkhdf")).unwrap();
+    let times = cmps_core::io::read_times(&out.join("particles.vtkhdf")).unwrap();
     assert_eq!(times.len(), 3, "frames at 0, 0.01, 0.02: {times:?}");
 }
 
@@ -73,7 +73,7 @@ fn a_failing_solve_exits_1_with_the_step() {
     assert_eq!(output.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("step 1") && stderr.contains("did not converge"), "{stderr}");
     // The frame written before the failure is still readable.
-    let times = cmps_core::output::read_times(&out.join("particles.vtkhdf")).unwrap();
+    let times = cmps_core::io::read_times(&out.join("particles.vtkhdf")).unwrap();
     assert_eq!(times, vec![0.0]);
 }
 

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 
-use cmps_core::output::{read_csv, read_frame, read_times, FrameData};
+use cmps_core::io::{read_csv, read_frame, read_times, FrameData};
 use cmps_test_support::cli::{coarse_dam_break, temp_dir};
 use cmps_test_support::cmps;
 

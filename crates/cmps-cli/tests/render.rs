@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::sync::OnceLock;
 
-use cmps_core::output::{FrameData, read_frame, read_times};
+use cmps_core::io::{FrameData, read_frame, read_times};
 use cmps_test_support::cli::{coarse_dam_break, run_case, temp_dir};
 use cmps_test_support::cmps;
 

@@ -13,8 +13,8 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use cmps_core::output::{OutputError, OutputResult, ParticleFile};
-use cmps_core::particles::{Kind, Particles, Vector};
+use cmps_core::io::{OutputError, OutputResult, ParticleFile};
+use cmps_core::model::particles::{Kind, Particles, Vector};
 
 fn main() -> ExitCode {
     let args: Vec<_> = std::env::args_os().skip(1).collect();

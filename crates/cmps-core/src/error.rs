@@ -1,6 +1,6 @@
 //! The crate's one error type.
 
-use crate::output::OutputError;
+use crate::io::OutputError;
 
 /// Everything that can go wrong, split by who must act: the author of the case
 /// ([`Error::Case`], [`Error::Parse`]) or the run itself (the rest).

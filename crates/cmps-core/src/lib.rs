@@ -5,7 +5,7 @@
 //! free-surface flow.
 //!
 //! ```
-//! use cmps_core::{case::Case, step::Simulation};
+//! use cmps_core::{setup::case::Case, scheme::step::Simulation};
 //! let case = Case::from_toml_str(r#"
 //! schema_version = 1
 //! [domain]
@@ -34,22 +34,11 @@
 //! [KG08] A. Khayyer, H. Gotoh, Annual J. Hydraulic Eng. JSCE 52 (2008), "Refined simulation of
 //! solitary plunging breaker by CMPS method" (equation numbers in this crate are that paper's).
 
-pub mod breaking;
-pub mod case;
-pub mod checkpoint;
-pub mod diagnostics;
+pub mod analysis;
 pub mod error;
-pub mod geometry;
-pub mod neighbour;
-pub mod operators;
-pub mod output;
-pub mod particles;
-pub mod pool;
-pub mod ppe;
-pub mod run;
-pub mod space;
-pub mod step;
-pub mod wavemaker;
-pub mod weight;
+pub mod io;
+pub mod model;
+pub mod scheme;
+pub mod setup;
 
 pub use error::{Error, Result};

@@ -3,8 +3,8 @@
 //! `Case::problems`, or (for the cases that pass validation and are small) in building the
 //! simulation. Every outcome must be a value or an error.
 
-use cmps_core::case::Case;
-use cmps_core::run::AnySimulation;
+use cmps_core::setup::case::Case;
+use cmps_core::io::run::AnySimulation;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use toml::Value;

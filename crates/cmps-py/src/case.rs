@@ -1,8 +1,8 @@
-//! `cmps.Case`: a validated case file (`cmps_core::case::Case`).
+//! `cmps.Case`: a validated case file (`cmps_core::setup::case::Case`).
 
 use std::path::PathBuf;
 
-use cmps_core::case::Case;
+use cmps_core::setup::case::Case;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use serde::Serialize;

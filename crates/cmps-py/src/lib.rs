@@ -103,7 +103,7 @@ fn cmps_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CaseError", py.get_type::<CaseError>())?;
     m.add("SolverError", py.get_type::<SolverError>())?;
     m.add("OutputError", py.get_type::<OutputError>())?;
-    use cmps_core::particles::Kind;
+    use cmps_core::model::particles::Kind;
     m.add("KIND_FLUID", Kind::Fluid.code())?;
     m.add("KIND_WALL", Kind::Wall.code())?;
     m.add("KIND_DUMMY", Kind::Dummy.code())?;

@@ -1,11 +1,11 @@
-//! `cmps.Simulation` (`cmps_core::run::AnySimulation` with an optional open particle file) and
-//! `cmps.StepReport` (one `diagnostics.csv` row, `cmps_core::diagnostics::Diagnostics`).
+//! `cmps.Simulation` (`cmps_core::io::run::AnySimulation` with an optional open particle file) and
+//! `cmps.StepReport` (one `diagnostics.csv` row, `cmps_core::analysis::diagnostics::Diagnostics`).
 
 use std::path::{Path, PathBuf};
 
-use cmps_core::diagnostics::Diagnostics;
-use cmps_core::output::ParticleFile;
-use cmps_core::run::AnySimulation;
+use cmps_core::analysis::diagnostics::Diagnostics;
+use cmps_core::io::ParticleFile;
+use cmps_core::io::run::AnySimulation;
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;

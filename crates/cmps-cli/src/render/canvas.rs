@@ -5,7 +5,7 @@ use std::path::Path;
 
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use cmps_core::Error;
-use cmps_core::output::OutputError;
+use cmps_core::io::OutputError;
 
 use super::colour::Rgb;
 

@@ -16,7 +16,7 @@ pub const DUMMY: Rgb = [200, 200, 200];
 /// A fluid particle whose value is NaN or infinite (never expected in a written frame).
 pub const NOT_FINITE: Rgb = [255, 0, 255];
 
-/// The fixed colour of a particle kind ([`cmps_core::particles::Kind::code`]: 0 fluid, 1 wall,
+/// The fixed colour of a particle kind ([`cmps_core::model::particles::Kind::code`]: 0 fluid, 1 wall,
 /// 2 dummy; an unknown code is drawn as wall).
 pub fn kind_colour(code: u8) -> Rgb {
     match code {

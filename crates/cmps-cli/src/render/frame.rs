@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use cmps_core::Error;
-use cmps_core::case::Case;
-use cmps_core::output::{read_frame, read_times};
+use cmps_core::setup::case::Case;
+use cmps_core::io::{read_frame, read_times};
 
 /// What the particles are coloured by.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]

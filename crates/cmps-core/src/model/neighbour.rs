@@ -10,8 +10,8 @@
 
 use rayon::prelude::*;
 
-use crate::particles::Vector;
-use crate::space::Space;
+use crate::model::particles::Vector;
+use crate::model::space::Space;
 
 /// Particles per rayon task in the list passes: a few thousand candidate checks per task.
 const PARTICLES_PER_TASK: usize = 128;

@@ -5,20 +5,20 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::case::{Case, OnFailure, PressureGradientKind, ViscosityKind};
-use crate::diagnostics::{self, Diagnostics, EnergyBudget};
+use crate::setup::case::{Case, OnFailure, PressureGradientKind, ViscosityKind};
+use crate::analysis::diagnostics::{self, Diagnostics, EnergyBudget};
 use crate::error::{Error, Result};
-use crate::geometry;
-use crate::neighbour::{CellGrid, NeighbourList};
-use crate::operators::stiffness::pressure_courant_step;
-use crate::operators::{
+use crate::setup::geometry;
+use crate::model::neighbour::{CellGrid, NeighbourList};
+use crate::scheme::operators::stiffness::pressure_courant_step;
+use crate::scheme::operators::{
     self, Cmps, Laplacian, Mps, NoViscosity, PpeSource, PressureGradient, StandardSource, Stencil, StrainBased, Viscosity,
 };
-use crate::particles::{Kind, Particles, Vector};
-use crate::ppe::{PressureSolver, SolveParams, SolveReport};
-use crate::space::Space;
-use crate::wavemaker::Wavemaker;
-use crate::weight::LatticeReference;
+use crate::model::particles::{Kind, Particles, Vector};
+use crate::scheme::ppe::{PressureSolver, SolveParams, SolveReport};
+use crate::model::space::Space;
+use crate::setup::wavemaker::Wavemaker;
+use crate::model::weight::LatticeReference;
 
 /// Lattice reference values of the three radii.
 #[derive(Clone, Copy, Debug)]
@@ -90,7 +90,7 @@ pub struct Simulation<const D: usize> {
     viscosity: Box<dyn Viscosity<D>>,
     source: Box<dyn PpeSource>,
     solver: PressureSolver,
-    // The clock and counters: with the particles, the state a checkpoint saves (crate::checkpoint).
+    // The clock and counters: with the particles, the state a checkpoint saves (crate::io::checkpoint).
     pub(crate) time: f64,
     pub(crate) step_count: u64,
     pub(crate) removed: usize,
@@ -253,10 +253,10 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
-    /// Advances one time step (on a thread of the solver's pool, see [`crate::pool`]); returns
+    /// Advances one time step (on a thread of the solver's pool, see [`crate::scheme::pool`]); returns
     /// its diagnostics.
     pub fn step(&mut self) -> Result<&Diagnostics> {
-        crate::pool::install(|| self.step_on_pool())
+        crate::scheme::pool::install(|| self.step_on_pool())
     }
 
     /// The step, taken again from its start with a smaller Δt while its solve breaks the

@@ -1,6 +1,9 @@
-//! Run output: particle frames as one VTKHDF time series ([`vtkhdf`]) and diagnostics as CSV ([`csv`]).
+//! Files of a run: particle frames as one VTKHDF time series ([`vtkhdf`]), diagnostics as CSV
+//! ([`csv`]), checkpoints ([`checkpoint`]), and the run that writes them ([`run`]).
 
+pub mod checkpoint;
 pub mod csv;
+pub mod run;
 pub mod vtkhdf;
 
 pub use self::csv::{DiagnosticsCsv, read_csv};

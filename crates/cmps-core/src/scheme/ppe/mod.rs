@@ -33,11 +33,11 @@ pub use matrix::PpeMatrix;
 use matrix::ROWS_PER_TASK;
 pub use precond::{Ic0, Jacobi};
 
-use crate::case::Preconditioner;
-use crate::operators::mps::laplacian_weight;
-use crate::operators::Stencil;
-use crate::particles::Kind;
-use crate::weight::LatticeReference;
+use crate::setup::case::Preconditioner;
+use crate::scheme::operators::mps::laplacian_weight;
+use crate::scheme::operators::Stencil;
+use crate::model::particles::Kind;
+use crate::model::weight::LatticeReference;
 
 const NOT_UNKNOWN: usize = usize::MAX;
 
@@ -169,9 +169,9 @@ impl PressureSolver {
     /// Solves the last assembled system for `source` from the warm start in `pressure`, and
     /// writes the pressure of every particle (zero where there is no unknown). The particles
     /// must be those of the assembly.
-    /// Runs on the solver's thread pool ([`crate::pool`]), as the time step does.
+    /// Runs on the solver's thread pool ([`crate::scheme::pool`]), as the time step does.
     pub fn solve_assembled(&mut self, source: &[f64], params: &SolveParams, pressure: &mut [f64]) -> SolveReport {
-        crate::pool::install(|| self.solve_assembled_on_pool(source, params, pressure))
+        crate::scheme::pool::install(|| self.solve_assembled_on_pool(source, params, pressure))
     }
 
     fn solve_assembled_on_pool(&mut self, source: &[f64], params: &SolveParams, pressure: &mut [f64]) -> SolveReport {
@@ -328,9 +328,9 @@ fn run_cg(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::neighbour::{CellGrid, NeighbourList};
-    use crate::particles::Vector;
-    use crate::space::Space;
+    use crate::model::neighbour::{CellGrid, NeighbourList};
+    use crate::model::particles::Vector;
+    use crate::model::space::Space;
 
     /// A block of fluid on a lattice, its top rows on the free surface, slightly perturbed.
     fn block() -> (Vec<Vector<2>>, Vec<Kind>, Vec<bool>, Space<2>, LatticeReference) {

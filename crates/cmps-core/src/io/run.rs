@@ -4,14 +4,14 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::breaking::{BreakingRow, BreakingTracker};
-use crate::case::Case;
-use crate::checkpoint::{self, Checkpoint};
-use crate::diagnostics::Diagnostics;
+use crate::analysis::breaking::{BreakingRow, BreakingTracker};
+use crate::setup::case::Case;
+use crate::io::checkpoint::{self, Checkpoint};
+use crate::analysis::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
-use crate::output::{DiagnosticsCsv, ParticleFile};
-use crate::particles::{Kind, Particles, Vector};
-use crate::step::Simulation;
+use crate::io::{DiagnosticsCsv, ParticleFile};
+use crate::model::particles::{Kind, Particles, Vector};
+use crate::scheme::step::Simulation;
 
 /// Frames are written at the first step at or past each multiple of `output.interval`; this
 /// slack (relative to the interval) absorbs round-off in the accumulated time.
@@ -97,7 +97,7 @@ impl AnySimulation {
         each_dimension!(self, s => &s.particles.number_density)
     }
 
-    /// Particle kinds as their codes ([`crate::particles::Kind::code`]).
+    /// Particle kinds as their codes ([`crate::model::particles::Kind::code`]).
     pub fn kind_codes(&self) -> Vec<u8> {
         each_dimension!(self, s => s.particles.kind.iter().map(|k| k.code()).collect())
     }
@@ -120,7 +120,7 @@ impl AnySimulation {
             }
             for (i, u) in p.velocity.iter_mut().enumerate() {
                 let new = &flat[i * d..(i + 1) * d];
-                if p.kind[i] != crate::particles::Kind::Fluid && u.iter().zip(new).any(|(a, b)| a != b) {
+                if p.kind[i] != crate::model::particles::Kind::Fluid && u.iter().zip(new).any(|(a, b)| a != b) {
                     return Err(Error::case("velocities", format!("particle {i} is a {:?} particle: its velocity is the wall's", p.kind[i])));
                 }
             }
@@ -131,7 +131,7 @@ impl AnySimulation {
         })
     }
 
-    /// Free-surface heights at the case's gauges ([`crate::diagnostics::surface_height`]).
+    /// Free-surface heights at the case's gauges ([`crate::analysis::diagnostics::surface_height`]).
     pub fn gauge_heights(&self) -> Vec<f64> {
         let case = self.case();
         let l0 = case.particles.spacing;
@@ -352,8 +352,8 @@ fn replay_breaking(
 /// Calls `each` with the time and the particles (positions and kinds) of every frame of a 2D
 /// run's particle file up to `time`.
 fn for_each_frame(frames: &Path, time: f64, mut each: impl FnMut(f64, &Particles<2>) -> Result<()>) -> Result<()> {
-    for (index, t) in crate::output::read_times(frames)?.into_iter().enumerate().filter(|(_, t)| *t <= time) {
-        let frame = crate::output::read_frame(frames, index)?;
+    for (index, t) in crate::io::read_times(frames)?.into_iter().enumerate().filter(|(_, t)| *t <= time) {
+        let frame = crate::io::read_frame(frames, index)?;
         let mut particles = Particles::<2>::default();
         for (x, code) in frame.position.iter().zip(&frame.kind) {
             let kind = match code {
@@ -394,7 +394,7 @@ fn write_replacing(path: &Path, columns: &[&str], integers: &[&str], fill: impl 
 }
 
 /// Measures the free surface at `positions` (x) on every frame of the 2D run in `dir`, as the
-/// case's gauges do at every step ([`crate::diagnostics::surface_height`]), and writes `path` in
+/// case's gauges do at every step ([`crate::analysis::diagnostics::surface_height`]), and writes `path` in
 /// the columns of DIR/gauges.csv; returns the number of frames measured. For gauges placed after
 /// the run, e.g. along a beach to follow a wave's height.
 pub fn remeasure_gauges(dir: &Path, positions: &[f64], path: &Path) -> Result<usize> {
@@ -462,7 +462,7 @@ fn every_region_fills<const D: usize>(case: &Case) -> Result<()> {
     for (n, region) in case.fluid.region.iter().enumerate() {
         let mut alone = case.clone();
         alone.fluid.region = vec![region.clone()];
-        if crate::geometry::build::<D>(&alone).particles.fluid_count() == 0 {
+        if crate::setup::geometry::build::<D>(&alone).particles.fluid_count() == 0 {
             return Err(Error::case(
                 format!("fluid.region[{n}]"),
                 "yields no fluid particle: all its lattice points are behind a wall or within half a spacing of one",
@@ -485,9 +485,9 @@ fn gauge_columns(positions: &[f64]) -> Vec<String> {
     std::iter::once("time".to_string()).chain(positions.iter().map(|x| format!("surface_at_x={x}"))).collect()
 }
 
-/// The free surface at each gauge position ([`crate::diagnostics::surface_height`]).
+/// The free surface at each gauge position ([`crate::analysis::diagnostics::surface_height`]).
 fn surface_heights<'a, const D: usize>(particles: &'a Particles<D>, positions: &'a [f64], l0: f64) -> impl Iterator<Item = f64> + 'a {
-    positions.iter().map(move |&x| crate::diagnostics::surface_height(particles, x, l0))
+    positions.iter().map(move |&x| crate::analysis::diagnostics::surface_height(particles, x, l0))
 }
 
 fn gauge_row(simulation: &AnySimulation) -> Vec<f64> {

@@ -24,7 +24,7 @@
 //! three steps). No limit taken from the speeds before the contact sees it coming, since the
 //! pressure appears within one step: so the step is checked after its solve, and a step that
 //! breaks the limit is taken again from its start with a smaller Δt
-//! ([`crate::step::Simulation::step`]). The next step starts from the limit of the last one's
+//! ([`crate::scheme::step::Simulation::step`]). The next step starts from the limit of the last one's
 //! P_s, so a sustained pressure (deep still water) costs no repeated solves.
 //!
 //! A limit of the same form is the acoustic Courant condition of weakly compressible SPH with a

@@ -5,10 +5,10 @@ use nalgebra::{SMatrix, Vector2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::case::{Case, Region, Side, Tank, Wall};
-use crate::neighbour::{CellGrid, NeighbourList};
-use crate::particles::{Kind, Particles, Vector};
-use crate::space::Space;
+use crate::setup::case::{Case, Region, Side, Tank, Wall};
+use crate::model::neighbour::{CellGrid, NeighbourList};
+use crate::model::particles::{Kind, Particles, Vector};
+use crate::model::space::Space;
 
 /// Fluid particles closer than this (× l0) to a wall surface, or behind it, are not created.
 const WALL_CLEARANCE: f64 = 0.25;

@@ -1,6 +1,6 @@
 //! The computational box: its bounds and which axes are periodic (minimum-image displacements).
 
-use crate::particles::Vector;
+use crate::model::particles::Vector;
 
 /// The domain box. Particles leaving it along a bounded axis are removed; along a periodic axis
 /// they re-enter on the other side.

@@ -32,11 +32,11 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::case::Case;
-use crate::diagnostics::{Diagnostics, EnergyBudget};
+use crate::setup::case::Case;
+use crate::analysis::diagnostics::{Diagnostics, EnergyBudget};
 use crate::error::{Error, Result};
-use crate::particles::{Kind, Particles, Vector};
-use crate::step::Simulation;
+use crate::model::particles::{Kind, Particles, Vector};
+use crate::scheme::step::Simulation;
 
 /// The checkpoint's name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
@@ -58,7 +58,7 @@ pub struct Checkpoint {
     pub removed: u64,
     /// Simulated time at which the next frame is due.
     pub next_frame: f64,
-    /// P_s of the last step [Pa] (`crate::operators::stiffness`).
+    /// P_s of the last step [Pa] (`crate::scheme::operators::stiffness`).
     pub stiffness_pressure: f64,
     pub diagnostics: Diagnostics,
     /// N × D, row-major.
@@ -394,7 +394,7 @@ mod tests {
 
     #[test]
     fn a_restored_simulation_continues_bit_identically() {
-        let path = crate::output::test_path("checkpoint.bin");
+        let path = crate::io::test_path("checkpoint.bin");
         let mut a = simulation();
         a.run_until(0.01, |_| Ok(())).unwrap();
         write(&path, &a, 0.125).unwrap();
@@ -415,7 +415,7 @@ mod tests {
 
     #[test]
     fn damaged_files_are_refused_with_a_reason() {
-        let path = crate::output::test_path("checkpoint.bin");
+        let path = crate::io::test_path("checkpoint.bin");
         write(&path, &simulation(), 0.0).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let mut flipped = bytes.clone();
@@ -427,14 +427,14 @@ mod tests {
         let mut other_version = bytes.clone();
         other_version[8] = 9;
         assert!(decode(&other_version).unwrap_err().contains("version 9"));
-        let missing = read(&crate::output::test_path("none.bin")).unwrap_err();
+        let missing = read(&crate::io::test_path("none.bin")).unwrap_err();
         assert!(missing.is_input_error() && missing.to_string().contains("cannot read"), "{missing}");
         std::fs::remove_file(&path).ok();
     }
 
     #[test]
     fn another_case_is_refused_but_a_later_end_is_not() {
-        let path = crate::output::test_path("checkpoint.bin");
+        let path = crate::io::test_path("checkpoint.bin");
         write(&path, &simulation(), 0.0).unwrap();
         let checkpoint = read(&path).unwrap();
         let case = parse(block_in_tank());

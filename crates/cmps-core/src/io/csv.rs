@@ -226,7 +226,7 @@ fn integer_flags(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::test_path;
+    use crate::io::test_path;
 
     const COLUMNS: [&str; 4] = ["step", "time", "energy", "fluid_count"];
     const INTEGERS: [&str; 2] = ["step", "fluid_count"];

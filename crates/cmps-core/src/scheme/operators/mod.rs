@@ -11,10 +11,10 @@ pub mod stiffness;
 
 use rayon::prelude::*;
 
-use crate::neighbour::NeighbourList;
-use crate::particles::{Kind, Vector};
-use crate::space::Space;
-use crate::weight::{w, LatticeReference};
+use crate::model::neighbour::NeighbourList;
+use crate::model::particles::{Kind, Vector};
+use crate::model::space::Space;
+use crate::model::weight::{w, LatticeReference};
 
 pub use cmps::Cmps;
 pub use mps::{Laplacian, Mps, StandardSource};

@@ -39,7 +39,7 @@
 //!   (2D, 3.1 l0), 0.690 (2D, 4.0 l0), 0.648 (3D, 3.1 l0). The printed form under-estimates the
 //!   viscosity by a quarter to a third.
 //! - Consistent constant: N = n0_sbv = ½ (M2 + M22) = ½ Σⱼ (r_e/|r_j|) ŷ_j² (1 + x̂_j²), summed
-//!   over the lattice like n0 and λ0 ([`crate::weight::LatticeReference`]). It makes simple shear
+//!   over the lattice like n0 and λ0 ([`crate::model::weight::LatticeReference`]). It makes simple shear
 //!   exact, and by the lattice symmetry every field u_a = f(x_b) with b ≠ a (the Poiseuille and
 //!   Couette fields). The square lattice's fourth moment is not isotropic (M4/(3 M22) = 1.21 at
 //!   r_e = 3.1 l0 in 2D, 1.02 in 3D), and one constant cannot fix that: pure extension
@@ -58,9 +58,9 @@
 use rayon::prelude::*;
 
 use super::{Stencil, Viscosity};
-use crate::case::StrainBasedNormalisation;
-use crate::particles::{Kind, Vector};
-use crate::weight::LatticeReference;
+use crate::setup::case::StrainBasedNormalisation;
+use crate::model::particles::{Kind, Vector};
+use crate::model::weight::LatticeReference;
 
 /// Eqs 27–30: ⟨ν∇²u⟩ᵢ = (ν/N) Σⱼ (r_e/r³)[Δu + r̂(r̂·Δu)] over all neighbours within r_e (wall
 /// and dummy particles carry the wall velocity: no slip), N from [`StrainBasedNormalisation`].
@@ -141,9 +141,9 @@ impl<const D: usize> Viscosity<D> for StrainBased {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::neighbour::{CellGrid, NeighbourList};
-    use crate::operators::Laplacian;
-    use crate::space::Space;
+    use crate::model::neighbour::{CellGrid, NeighbourList};
+    use crate::scheme::operators::Laplacian;
+    use crate::model::space::Space;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

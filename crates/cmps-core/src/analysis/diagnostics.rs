@@ -2,7 +2,7 @@
 //! surge front. Sums over particles use compensated (Neumaier) summation so that conservation
 //! can be shown down to round-off.
 
-use crate::particles::{Kind, Particles, Vector};
+use crate::model::particles::{Kind, Particles, Vector};
 
 /// Neumaier's compensated sum: the error does not grow with the number of terms.
 #[derive(Clone, Copy, Debug, Default)]
@@ -43,7 +43,7 @@ pub struct Diagnostics {
     /// Σ ½ mᵢ|uᵢ|² [J].
     pub kinetic_energy: f64,
     /// Σ −mᵢ g·rᵢ [J], zero at the origin of coordinates, with g's components along periodic
-    /// axes left out ([`crate::step::Simulation::potential_gravity`]).
+    /// axes left out ([`crate::scheme::step::Simulation::potential_gravity`]).
     pub potential_energy: f64,
     /// Where this step changed the fluid's mechanical energy, stage by stage.
     pub energy_budget: EnergyBudget,
@@ -93,7 +93,7 @@ impl Diagnostics {
 }
 
 /// The change of the fluid's mechanical energy E = Σ ½ mᵢ|uᵢ|² − mᵢ g·rᵢ across each stage of one
-/// step (crate::step) [J]. The four sum to the step's change of kinetic plus potential energy, so
+/// step (crate::scheme::step) [J]. The four sum to the step's change of kinetic plus potential energy, so
 /// a run's losses can be traced to the stage that takes them. The potential energy leaves out
 /// gravity's components along periodic axes, so a particle that wraps changes nothing.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

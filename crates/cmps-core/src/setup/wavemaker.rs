@@ -1,7 +1,7 @@
 //! Wavemakers: walls that follow a prescribed trajectory. The piston of Goring (1978) generates
 //! a first-order (Boussinesq) solitary wave η = H sech²(k(x − ct)).
 
-use crate::case::{Wavemaker as WavemakerCase, WavemakerKind};
+use crate::setup::case::{Wavemaker as WavemakerCase, WavemakerKind};
 
 /// The wave starts at this fraction of its height (validation.md: kλ = arccosh(1/√0.002)).
 const START_FRACTION: f64 = 0.002;

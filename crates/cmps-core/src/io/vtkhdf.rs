@@ -34,7 +34,7 @@ use hdf5::{Dataset, File, Group, H5Type};
 use ndarray::ArrayView2;
 
 use super::{OutputError, OutputResult};
-use crate::particles::Particles;
+use crate::model::particles::Particles;
 
 /// VTKHDF version written. Transient `PolyData` came with 2.0; nothing newer is used.
 const VERSION: [i64; 2] = [2, 0];
@@ -68,7 +68,7 @@ const POINT_ARRAYS: [(&str, Field); 5] = [
 ];
 
 /// One frame read back from a [`ParticleFile`]. Vectors always have three components
-/// (z = 0 for a 2D run); `kind` holds [`crate::particles::Kind::code`], `free_surface` 0 or 1.
+/// (z = 0 for a 2D run); `kind` holds [`crate::model::particles::Kind::code`], `free_surface` 0 or 1.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FrameData {
     pub time: f64,
@@ -749,8 +749,8 @@ impl<T> Context<T> for hdf5::Result<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::test_path;
-    use crate::particles::{Kind, Vector};
+    use crate::io::test_path;
+    use crate::model::particles::{Kind, Vector};
 
     /// `n` particles whose fields all differ and depend on `seed`.
     fn particles<const D: usize>(n: usize, seed: f64) -> Particles<D> {

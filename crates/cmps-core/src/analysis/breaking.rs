@@ -18,9 +18,9 @@
 //! particle of the first state observed, the still water): beyond it, water running up the dry
 //! beach rises shoreward with the bed and would look like an overhang.
 
-use crate::neighbour::{CellGrid, NeighbourList};
-use crate::particles::{Kind, Particles, Vector};
-use crate::space::Space;
+use crate::model::neighbour::{CellGrid, NeighbourList};
+use crate::model::particles::{Kind, Particles, Vector};
+use crate::model::space::Space;
 
 /// Slabs start this fraction of H above the still-water level (below it lies the still water
 /// ahead of the wave, whose shoreline is no part of the face) ...

@@ -4,8 +4,8 @@
 use rayon::prelude::*;
 
 use super::{PpeSource, PressureGradient, Stencil, Viscosity};
-use crate::particles::{Kind, Vector};
-use crate::weight::{w, LatticeReference};
+use crate::model::particles::{Kind, Vector};
+use crate::model::weight::{w, LatticeReference};
 
 /// Eq 6: ⟨∇p⟩ᵢ = (d/n0) Σⱼ (pⱼ − p̂ᵢ) r_ij/|r_ij|² w(|r_ij|), over non-dummy neighbours.
 /// Not antisymmetric in (i, j), so it does not conserve momentum (paper section 3).

@@ -30,9 +30,9 @@
 use rayon::prelude::*;
 
 use super::{PressureGradient, Stencil};
-use crate::case::CmpsReference;
-use crate::particles::{Kind, Vector};
-use crate::weight::{w, LatticeReference};
+use crate::setup::case::CmpsReference;
+use crate::model::particles::{Kind, Vector};
+use crate::model::weight::{w, LatticeReference};
 
 /// Eq 25 with the reference pressure of [`CmpsReference`], over all neighbours: dummy particles
 /// carry the extrapolated wall pressure ([`super::extrapolate_dummy_pressure`]), without which
@@ -40,7 +40,7 @@ use crate::weight::{w, LatticeReference};
 /// particle (large pᵢ) would push it into the wall.
 ///
 /// The pair term is evaluated by [`pair_term`], which is symmetric in (i, j) bit for bit, and
-/// multiplies r_ij, which is exactly antisymmetric ([`crate::space::Space::displacement`]); so the
+/// multiplies r_ij, which is exactly antisymmetric ([`crate::model::space::Space::displacement`]); so the
 /// force of j on i is bitwise the negative of the force of i on j. Gathering per particle (rather
 /// than scattering each pair to both ends) keeps that exactness while letting particles be
 /// processed in parallel with a result independent of the thread count.
@@ -102,9 +102,9 @@ impl<const D: usize> PressureGradient<D> for Cmps {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::neighbour::{CellGrid, NeighbourList};
-    use crate::operators::{minimum_pressure, Mps};
-    use crate::space::Space;
+    use crate::model::neighbour::{CellGrid, NeighbourList};
+    use crate::scheme::operators::{minimum_pressure, Mps};
+    use crate::model::space::Space;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

@@ -1,0 +1,7 @@
+//! The particles and their space: the state arrays, the domain box with its periodic axes, the
+//! weight function and its lattice references, and the neighbour search.
+
+pub mod neighbour;
+pub mod particles;
+pub mod space;
+pub mod weight;
