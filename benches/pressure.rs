@@ -9,11 +9,11 @@ mod common;
 use std::hint::black_box;
 use std::time::Instant;
 
-use cmps_core::case::Preconditioner;
-use cmps_core::neighbour::{CellGrid, NeighbourList};
-use cmps_core::operators::{self, PpeSource, StandardSource, Stencil};
-use cmps_core::particles::Kind;
-use cmps_core::ppe::{PressureSolver, SolveParams};
+use cmps_core::setup::case::Preconditioner;
+use cmps_core::model::neighbour::{CellGrid, NeighbourList};
+use cmps_core::scheme::operators::{self, PpeSource, StandardSource, Stencil};
+use cmps_core::model::particles::Kind;
+use cmps_core::scheme::ppe::{PressureSolver, SolveParams};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
 /// Warm-up steps: the collapse under way, so the warm start is a real previous pressure.

@@ -4,9 +4,9 @@
 //! experiment's own) and cases/dam_break_splishsplash_2d.toml (SPlisHSPlasH's scene: a square
 //! column released 2.5 cm above the floor of a large tank).
 
-use cmps_core::case::Case;
-use cmps_core::diagnostics::surge_front;
-use cmps_core::step::Simulation;
+use cmps_core::setup::case::Case;
+use cmps_core::analysis::diagnostics::surge_front;
+use cmps_core::scheme::step::Simulation;
 
 /// RMS error in Z allowed over the data's range. Simulated fronts (MPS here, as in SPH codes)
 /// lead both experiments by 0.2–0.5 L once the surge is established, at L/18 and at L/36 alike

@@ -2,10 +2,10 @@
 //! conservation (eqs 8, 15; the paper's Fig. 2) and the semi-axes against the incompressible
 //! solution (Monaghan 1994), integrated here by RK4.
 
-use cmps_core::case::Case;
-use cmps_core::diagnostics::{momentum, momentum_scale};
-use cmps_core::particles::Kind;
-use cmps_core::step::Simulation;
+use cmps_core::setup::case::Case;
+use cmps_core::analysis::diagnostics::{momentum, momentum_scale};
+use cmps_core::model::particles::Kind;
+use cmps_core::scheme::step::Simulation;
 
 /// CMPS keeps total linear momentum to round-off: the paper's Fig. 2 bound, relative to Σ m|u(0)|.
 const CMPS_LINEAR_MOMENTUM_BOUND: f64 = 1e-12;

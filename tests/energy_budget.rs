@@ -3,10 +3,10 @@
 //! potential energy, against the analytic energy of the stage where there is one, and against
 //! the step's whole change of energy where there is not.
 
-use cmps_core::case::Case;
-use cmps_core::diagnostics::mechanical_energy;
-use cmps_core::particles::{Kind, Particles, Vector};
-use cmps_core::step::Simulation;
+use cmps_core::setup::case::Case;
+use cmps_core::analysis::diagnostics::mechanical_energy;
+use cmps_core::model::particles::{Kind, Particles, Vector};
+use cmps_core::scheme::step::Simulation;
 use cmps_test_support::CaseToml;
 
 /// Relative to the energies compared: the stages are differences of compensated sums, so only

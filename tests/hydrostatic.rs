@@ -1,9 +1,9 @@
 //! Still water in a tank (cases/hydrostatic_2d.toml, cases/hydrostatic_3d.toml): after settling,
 //! the pressure of inner fluid particles matches ρ g (y_s − y), y_s the free-surface height.
 
-use cmps_core::case::Case;
-use cmps_core::particles::Kind;
-use cmps_core::step::Simulation;
+use cmps_core::setup::case::Case;
+use cmps_core::model::particles::Kind;
+use cmps_core::scheme::step::Simulation;
 
 /// Relative L2 error allowed in the time-averaged pressure of inner particles. MPS pressure
 /// carries a particle-scale noise of a few percent of ρ g h; averaged over the last part of the

@@ -5,12 +5,12 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use cmps_core::case::{Case, Preconditioner};
-use cmps_core::neighbour::{CellGrid, NeighbourList};
-use cmps_core::operators::{self, Stencil};
-use cmps_core::particles::Kind;
-use cmps_core::ppe::{PressureSolver, SolveParams};
-use cmps_core::step::Simulation;
+use cmps_core::setup::case::{Case, Preconditioner};
+use cmps_core::model::neighbour::{CellGrid, NeighbourList};
+use cmps_core::scheme::operators::{self, Stencil};
+use cmps_core::model::particles::Kind;
+use cmps_core::scheme::ppe::{PressureSolver, SolveParams};
+use cmps_core::scheme::step::Simulation;
 
 struct Counting;
 

@@ -6,13 +6,13 @@
 //! Regression of a 1.5 m column dropped 2.5 cm onto the floor, which exploded with CMPS
 //! (10⁶ m/s three steps after contact): the pair term (pᵢ + pⱼ) is a spring whose stiffness is
 //! the absolute pressure, and the impact pressure made it unstable at Δt = 10⁻³ s. Fixed by the
-//! pressure Courant limit (`cmps_core::operators::stiffness`); [`the_wide_drop_explodes_without_the_pressure_courant_limit`]
+//! pressure Courant limit (`cmps_core::scheme::operators::stiffness`); [`the_wide_drop_explodes_without_the_pressure_courant_limit`]
 //! shows the scenes reach the instability. The scenes run at l0 = 0.02 m with Δt up to 2·10⁻³ s
 //! (Courant 0.2 allows it), where a 1.5 m wide column dropped 2.5 cm explodes as the 0.01 m
 //! scene did at 10⁻³ s: the spring's ωΔt grows like √Δt/l0. docs/robustness.md has the table.
 
-use cmps_core::case::Case;
-use cmps_core::step::Simulation;
+use cmps_core::setup::case::Case;
+use cmps_core::scheme::step::Simulation;
 use cmps_core::Error;
 use cmps_test_support::{vector, CaseToml};
 use rand::{Rng, SeedableRng};

@@ -3,9 +3,9 @@
 //! matrix row's) value from its inputs in a fixed order, and reductions over particles are
 //! sequential, so nothing depends on how rayon splits the work.
 
-use cmps_core::case::Case;
-use cmps_core::diagnostics::Diagnostics;
-use cmps_core::step::Simulation;
+use cmps_core::setup::case::Case;
+use cmps_core::analysis::diagnostics::Diagnostics;
+use cmps_core::scheme::step::Simulation;
 
 /// Spacing of the run (L/18, as the CI dam break): ≈ 1 900 particles.
 const SPACING: f64 = 0.008;

@@ -10,11 +10,11 @@
 //! judged against the series for the plates where the discretisation puts them; the nominal error
 //! is checked to be that first-order offset and nothing else (it halves with l0).
 
-use cmps_core::case::{Case, Region};
-use cmps_core::operators::sbv::n0_sbv;
-use cmps_core::particles::Kind;
-use cmps_core::step::Simulation;
-use cmps_core::weight::LatticeReference;
+use cmps_core::setup::case::{Case, Region};
+use cmps_core::scheme::operators::sbv::n0_sbv;
+use cmps_core::model::particles::Kind;
+use cmps_core::scheme::step::Simulation;
+use cmps_core::model::weight::LatticeReference;
 
 const POISEUILLE: &str = "cases/poiseuille_2d.toml";
 const COUETTE: &str = "cases/couette_2d.toml";

@@ -4,10 +4,10 @@
 //! vectors and workspace per solve. No closed-cluster regularisation (the benches run with
 //! compressibility, where there is none).
 
-use cmps_core::operators::mps::laplacian_weight;
-use cmps_core::operators::Stencil;
-use cmps_core::particles::Kind;
-use cmps_core::weight::LatticeReference;
+use cmps_core::scheme::operators::mps::laplacian_weight;
+use cmps_core::scheme::operators::Stencil;
+use cmps_core::model::particles::Kind;
+use cmps_core::model::weight::LatticeReference;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::matrix_free::conjugate_gradient::{conjugate_gradient, conjugate_gradient_scratch, CgParams};
 use faer::matrix_free::InitialGuessStatus;

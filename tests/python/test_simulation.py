@@ -8,7 +8,7 @@ import pytest
 import cmps
 from conftest import CASES, DAM_BREAK_SPACING
 
-#: diagnostics.csv columns of a 2D run, in order (cmps_core::diagnostics::Diagnostics::columns).
+#: diagnostics.csv columns of a 2D run, in order (cmps_core::analysis::diagnostics::Diagnostics::columns).
 COLUMNS_2D = [
     "step", "time", "dt", "fluid_particles", "removed_particles", "momentum_x", "momentum_y",
     "angular_momentum", "kinetic_energy", "potential_energy", "energy_explicit", "energy_collision",
