@@ -6,7 +6,7 @@ mod common;
 use std::hint::black_box;
 
 use cmps_core::model::neighbour::{brute_force, CellGrid, NeighbourList};
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
 /// Warm-up steps before positions are taken: the column has started to collapse.

@@ -11,7 +11,8 @@ use std::time::Instant;
 
 use cmps_core::setup::case::Preconditioner;
 use cmps_core::model::neighbour::{CellGrid, NeighbourList};
-use cmps_core::scheme::operators::{self, PpeSource, StandardSource, Stencil};
+use cmps_core::scheme::operators::mps::StandardSourceParameters;
+use cmps_core::scheme::operators::{self, PpeSource, SourceInput, StandardSource, Stencil};
 use cmps_core::model::particles::Kind;
 use cmps_core::scheme::ppe::{PressureSolver, SolveParams};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -39,7 +40,8 @@ fn pressure_solve(c: &mut Criterion) {
             (0..p.len()).map(|i| p.kind[i] != Kind::Dummy && n_star[i] < case.method.surface_threshold * n0).collect();
         let dt = simulation.diagnostics().dt;
         let mut source = vec![0.0; p.len()];
-        StandardSource { relaxation: case.method.source_relaxation }.source(&n_star, n0, case.fluid.density, dt, &mut source);
+        let mut standard = StandardSource { relaxation: StandardSourceParameters::default().source_relaxation, n0, density: case.fluid.density };
+        standard.source(&SourceInput { stencil: &stencil, n_star: &n_star, velocity: &p.velocity, dt }, &mut source);
         let compressibility_term = case.fluid.density * case.method.compressibility / (dt * dt);
         let mut solver = PressureSolver::default();
         let assembly = solver.assemble(&stencil, &free_surface, &references.laplacian, compressibility_term);

@@ -6,7 +6,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
 /// Steps before timing starts: past the cold first solves, the column collapsing.

@@ -6,7 +6,7 @@
 
 use cmps_core::setup::case::Case;
 use cmps_core::analysis::diagnostics::surge_front;
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 
 /// RMS error in Z allowed over the data's range. Simulated fronts (MPS here, as in SPH codes)
 /// lead both experiments by 0.2–0.5 L once the surge is established, at L/18 and at L/36 alike

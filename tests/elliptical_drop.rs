@@ -5,7 +5,7 @@
 use cmps_core::setup::case::Case;
 use cmps_core::analysis::diagnostics::{momentum, momentum_scale};
 use cmps_core::model::particles::Kind;
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 
 /// CMPS keeps total linear momentum to round-off: the paper's Fig. 2 bound, relative to Σ m|u(0)|.
 const CMPS_LINEAR_MOMENTUM_BOUND: f64 = 1e-12;

@@ -6,7 +6,7 @@
 use cmps_core::setup::case::Case;
 use cmps_core::analysis::diagnostics::mechanical_energy;
 use cmps_core::model::particles::{Kind, Particles, Vector};
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 use cmps_test_support::CaseToml;
 
 /// Relative to the energies compared: the stages are differences of compensated sums, so only

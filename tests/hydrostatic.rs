@@ -3,7 +3,7 @@
 
 use cmps_core::setup::case::Case;
 use cmps_core::model::particles::Kind;
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 
 /// Relative L2 error allowed in the time-averaged pressure of inner particles. MPS pressure
 /// carries a particle-scale noise of a few percent of ρ g h; averaged over the last part of the

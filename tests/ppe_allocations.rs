@@ -10,7 +10,7 @@ use cmps_core::model::neighbour::{CellGrid, NeighbourList};
 use cmps_core::scheme::operators::{self, Stencil};
 use cmps_core::model::particles::Kind;
 use cmps_core::scheme::ppe::{PressureSolver, SolveParams};
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 
 struct Counting;
 

@@ -12,7 +12,7 @@
 //! scene did at 10⁻³ s: the spring's ωΔt grows like √Δt/l0. docs/robustness.md has the table.
 
 use cmps_core::setup::case::Case;
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 use cmps_core::Error;
 use cmps_test_support::{vector, CaseToml};
 use rand::{Rng, SeedableRng};

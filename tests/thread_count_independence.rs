@@ -5,7 +5,7 @@
 
 use cmps_core::setup::case::Case;
 use cmps_core::analysis::diagnostics::Diagnostics;
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 
 /// Spacing of the run (L/18, as the CI dam break): ≈ 1 900 particles.
 const SPACING: f64 = 0.008;

@@ -13,7 +13,7 @@
 use cmps_core::setup::case::{Case, Region};
 use cmps_core::scheme::operators::sbv::n0_sbv;
 use cmps_core::model::particles::Kind;
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 use cmps_core::model::weight::LatticeReference;
 
 const POISEUILLE: &str = "cases/poiseuille_2d.toml";

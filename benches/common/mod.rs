@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use cmps_core::setup::case::Case;
-use cmps_core::scheme::step::Simulation;
+use cmps_core::scheme::Simulation;
 use criterion::Criterion;
 
 /// Fluid area of the dam-break column, 0.146 m × 0.292 m [m²].

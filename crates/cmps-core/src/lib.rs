@@ -5,7 +5,7 @@
 //! free-surface flow.
 //!
 //! ```
-//! use cmps_core::{setup::case::Case, scheme::step::Simulation};
+//! use cmps_core::{setup::case::Case, scheme::Simulation};
 //! let case = Case::from_toml_str(r#"
 //! schema_version = 1
 //! [domain]

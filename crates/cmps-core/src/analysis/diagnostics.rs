@@ -43,7 +43,7 @@ pub struct Diagnostics {
     /// Σ ½ mᵢ|uᵢ|² [J].
     pub kinetic_energy: f64,
     /// Σ −mᵢ g·rᵢ [J], zero at the origin of coordinates, with g's components along periodic
-    /// axes left out ([`crate::scheme::step::Simulation::potential_gravity`]).
+    /// axes left out ([`crate::scheme::Simulation::potential_gravity`]).
     pub potential_energy: f64,
     /// Where this step changed the fluid's mechanical energy, stage by stage.
     pub energy_budget: EnergyBudget,

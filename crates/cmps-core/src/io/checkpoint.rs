@@ -36,7 +36,7 @@ use crate::setup::case::Case;
 use crate::analysis::diagnostics::{Diagnostics, EnergyBudget};
 use crate::error::{Error, Result};
 use crate::model::particles::{Kind, Particles, Vector};
-use crate::scheme::step::Simulation;
+use crate::scheme::Simulation;
 
 /// The checkpoint's name in the output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";

@@ -11,7 +11,7 @@ use crate::analysis::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
 use crate::io::{DiagnosticsCsv, ParticleFile};
 use crate::model::particles::{Kind, Particles, Vector};
-use crate::scheme::step::Simulation;
+use crate::scheme::Simulation;
 
 /// Frames are written at the first step at or past each multiple of `output.interval`; this
 /// slack (relative to the interval) absorbs round-off in the accumulated time.

@@ -27,12 +27,31 @@
 //! (Monaghan 1992, Annu. Rev. Astron. Astrophys. 30, 543, eq 3.3 with ρᵢ = ρⱼ). The printed form
 //! stays selectable as `cmps_reference = "neighbour-minimum"` for comparison.
 
-use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
-use super::{PressureGradient, Stencil};
-use crate::setup::case::CmpsReference;
-use crate::model::particles::{Kind, Vector};
+use super::{minimum_pressure, Context, Operator, PressureGradient, Stencil};
+use crate::model::particles::Vector;
 use crate::model::weight::{w, LatticeReference};
+
+/// The reference pressure of the CMPS pair term.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CmpsReference {
+    /// Eq 25 with the pressures themselves: (pᵢ + pⱼ).
+    #[default]
+    Zero,
+    /// Eq 25 as printed: (pᵢ + pⱼ) − (p̂ᵢ + p̂ⱼ).
+    NeighbourMinimum,
+}
+
+/// The parameters of [`Cmps`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct CmpsParameters {
+    /// The reference pressure subtracted in the pair term (eq 25): "zero" (consistent; see the
+    /// module doc) or "neighbour-minimum" ((p̂ᵢ + p̂ⱼ) as printed). Default "zero".
+    pub cmps_reference: CmpsReference,
+}
 
 /// Eq 25 with the reference pressure of [`CmpsReference`], over all neighbours: dummy particles
 /// carry the extrapolated wall pressure ([`super::extrapolate_dummy_pressure`]), without which
@@ -45,7 +64,26 @@ use crate::model::weight::{w, LatticeReference};
 /// than scattering each pair to both ends) keeps that exactness while letting particles be
 /// processed in parallel with a result independent of the thread count.
 pub struct Cmps {
-    pub reference: CmpsReference,
+    reference: CmpsReference,
+    lattice: LatticeReference,
+    /// p̂ (eq 7) at the last evaluation.
+    p_hat: Vec<f64>,
+}
+
+impl Operator for Cmps {
+    const NAME: &'static str = "cmps";
+    type Parameters = CmpsParameters;
+
+    fn new<const D: usize>(parameters: CmpsParameters, context: &Context) -> Self {
+        Self::at(parameters.cmps_reference, context.references.gradient)
+    }
+}
+
+impl Cmps {
+    /// Eq 25 with `reference`, at the radius of `lattice`.
+    pub fn at(reference: CmpsReference, lattice: LatticeReference) -> Self {
+        Self { reference, lattice, p_hat: Vec::new() }
+    }
 }
 
 /// The scalar factor of one pair: [(pᵢ + pⱼ) − (Pᵢ + Pⱼ)] w/|r|². Symmetric in (i, j) exactly,
@@ -57,45 +95,30 @@ pub fn pair_term(p_i: f64, p_j: f64, reference_i: f64, reference_j: f64, r2: f64
 }
 
 impl<const D: usize> PressureGradient<D> for Cmps {
-    fn gradient(
-        &self,
-        stencil: &Stencil<'_, D>,
-        pressure: &[f64],
-        p_hat: &[f64],
-        reference: &LatticeReference,
-        out: &mut [Vector<D>],
-    ) {
-        let scale = D as f64 / reference.n0;
-        let reference_of = |i: usize| match self.reference {
-            CmpsReference::Zero => 0.0,
-            CmpsReference::NeighbourMinimum => p_hat[i],
-        };
-        out.par_iter_mut().enumerate().for_each(|(i, grad)| {
-            *grad = Vector::<D>::zeros();
-            if stencil.kind[i] != Kind::Fluid {
-                return;
-            }
-            for &j in stencil.neighbours.of(i) {
-                let r_ij = stencil.r_ij(i, j);
-                let term = pair_term(pressure[i], pressure[j], reference_of(i), reference_of(j), r_ij.norm_squared(), reference.r_e);
-                *grad += r_ij * term;
-            }
-            *grad *= scale;
+    /// P_s = maxᵢ 2(pᵢ − Pᵢ): the (pᵢ + pⱼ) − (Pᵢ + Pⱼ) pair term is (pⱼ − pᵢ) − (Pⱼ − Pᵢ) +
+    /// 2(pᵢ − Pᵢ). With the zero reference it is twice the absolute pressure, which makes CMPS
+    /// stiffer than MPS in deep water and at impacts ([`super::stiffness`]). There it is taken
+    /// as 2p̂ᵢ, the smallest pressure of the neighbourhood: the unstable mode moves a whole
+    /// neighbourhood (the rows at a floor), while one particle's pressure spike, whose neighbours
+    /// carry less, is no spring of that stiffness — and limiting Δt by such spikes makes the
+    /// still-water pressure noisier (the source is γρ(n* − n0)/(n0Δt²)): 17 % error in the 2D
+    /// hydrostatic tank with 2pᵢ.
+    fn gradient(&mut self, stencil: &Stencil<'_, D>, pressure: &[f64], out: &mut [Vector<D>]) -> f64 {
+        let r_e = self.lattice.r_e;
+        self.p_hat.resize(stencil.len(), 0.0);
+        minimum_pressure(stencil, pressure, r_e, &mut self.p_hat);
+        let (p_hat, zero) = (&self.p_hat, self.reference == CmpsReference::Zero);
+        let stiffness = super::fluid_maximum(stencil, |i| if zero { 2.0 * p_hat[i] } else { 2.0 * (pressure[i] - p_hat[i]) });
+        let reference_of = |i: usize| if zero { 0.0 } else { p_hat[i] };
+        stencil.sum_over_fluid(D as f64 / self.lattice.n0, out, |i, j, grad: &mut Vector<D>| {
+            let r_ij = stencil.r_ij(i, j);
+            *grad += r_ij * pair_term(pressure[i], pressure[j], reference_of(i), reference_of(j), r_ij.norm_squared(), r_e);
         });
+        stiffness
     }
 
-    /// 2(pᵢ − Pᵢ): the (pᵢ + pⱼ) − (Pᵢ + Pⱼ) pair term is (pⱼ − pᵢ) − (Pⱼ − Pᵢ) + 2(pᵢ − Pᵢ). With
-    /// the zero reference it is twice the absolute pressure, which makes CMPS stiffer than MPS in
-    /// deep water and at impacts ([`super::stiffness`]). There it is taken as 2p̂ᵢ, the smallest
-    /// pressure of the neighbourhood: the unstable mode moves a whole neighbourhood (the rows at
-    /// a floor), while one particle's pressure spike, whose neighbours carry less, is no spring
-    /// of that stiffness — and limiting Δt by such spikes makes the still-water pressure noisier
-    /// (the source is γρ(n* − n0)/(n0Δt²)): 17 % error in the 2D hydrostatic tank with 2pᵢ.
-    fn stiffness_pressure(&self, stencil: &Stencil<'_, D>, pressure: &[f64], p_hat: &[f64]) -> f64 {
-        super::fluid_maximum(stencil, |i| match self.reference {
-            CmpsReference::Zero => 2.0 * p_hat[i],
-            CmpsReference::NeighbourMinimum => 2.0 * (pressure[i] - p_hat[i]),
-        })
+    fn radius(&self) -> f64 {
+        self.lattice.r_e
     }
 }
 
@@ -103,7 +126,8 @@ impl<const D: usize> PressureGradient<D> for Cmps {
 mod tests {
     use super::*;
     use crate::model::neighbour::{CellGrid, NeighbourList};
-    use crate::scheme::operators::{minimum_pressure, Mps};
+    use crate::model::particles::Kind;
+    use crate::scheme::operators::Mps;
     use crate::model::space::Space;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -133,12 +157,10 @@ mod tests {
     }
 
     /// Σᵢ Fᵢ and Σᵢ rᵢ × Fᵢ of the pressure forces Fᵢ = −⟨∇p⟩ᵢ (unit volume and density).
-    fn totals(cloud: &Cloud, gradient: &dyn PressureGradient<2>) -> (f64, f64) {
+    fn totals(cloud: &Cloud, gradient: &mut dyn PressureGradient<2>) -> (f64, f64) {
         let stencil = Stencil { position: &cloud.position, kind: &cloud.kind, neighbours: &cloud.neighbours, space: &cloud.space };
-        let mut p_hat = vec![0.0; 400];
-        minimum_pressure(&stencil, &cloud.pressure, cloud.reference.r_e, &mut p_hat);
         let mut grad = vec![Vector::<2>::zeros(); 400];
-        gradient.gradient(&stencil, &cloud.pressure, &p_hat, &cloud.reference, &mut grad);
+        gradient.gradient(&stencil, &cloud.pressure, &mut grad);
         let force: Vector<2> = grad.iter().map(|g| -g).sum();
         let moment: f64 = cloud.position.iter().zip(&grad).map(|(x, g)| -(x[0] * g[1] - x[1] * g[0])).sum();
         let scale: f64 = grad.iter().map(|g| g.norm()).sum();
@@ -149,11 +171,11 @@ mod tests {
     fn cmps_pressure_forces_sum_to_zero_and_mps_do_not() {
         let cloud = random_cloud(7);
         for reference in [CmpsReference::Zero, CmpsReference::NeighbourMinimum] {
-            let (force, moment) = totals(&cloud, &Cmps { reference });
+            let (force, moment) = totals(&cloud, &mut Cmps::at(reference, cloud.reference));
             assert!(force < ROUND_OFF, "{reference:?}: relative net force {force:e}");
             assert!(moment < ROUND_OFF, "{reference:?}: relative net moment {moment:e}");
         }
-        let (force, moment) = totals(&cloud, &Mps);
+        let (force, moment) = totals(&cloud, &mut Mps::at(cloud.reference));
         println!("MPS on a random cloud: relative net force {force:.3e}, moment {moment:.3e}");
         assert!(force > 1e3 * ROUND_OFF && moment > 1e3 * ROUND_OFF, "MPS is not antisymmetric: {force:e} {moment:e}");
     }
@@ -187,18 +209,16 @@ mod tests {
         let grid = CellGrid::build(&position, &space, reference.r_e);
         let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
         let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
-        let mut p_hat = vec![0.0; n * n];
-        minimum_pressure(&stencil, &pressure, reference.r_e, &mut p_hat);
-        let gradient_of = |op: &dyn PressureGradient<2>| {
+        let gradient_of = |mut op: Box<dyn PressureGradient<2>>| {
             let mut grad = vec![Vector::<2>::zeros(); n * n];
-            op.gradient(&stencil, &pressure, &p_hat, &reference, &mut grad);
+            op.gradient(&stencil, &pressure, &mut grad);
             grad[7 * n + 7]
         };
         let expected = Vector::<2>::new(0.0, -slope);
-        for (name, g) in [("zero", gradient_of(&Cmps { reference: CmpsReference::Zero })), ("mps", gradient_of(&Mps))] {
+        for (name, g) in [("zero", gradient_of(Box::new(Cmps::at(CmpsReference::Zero, reference)))), ("mps", gradient_of(Box::new(Mps::at(reference))))] {
             assert!((g - expected).norm() < 1e-9 * slope, "{name}: {g:?} vs {expected:?}");
         }
-        let printed = gradient_of(&Cmps { reference: CmpsReference::NeighbourMinimum });
+        let printed = gradient_of(Box::new(Cmps::at(CmpsReference::NeighbourMinimum, reference)));
         assert!(printed.norm() < 1e-9 * slope, "eq 25 as printed: {printed:?}");
     }
 }

@@ -1,15 +1,24 @@
-//! The particle interaction models as traits, one implementation per variant.
+//! The particle interaction models as traits, one implementation per file, each registered by
+//! name in [`crate::scheme::registry`].
 //!
-//! A stage picks its implementation once (dynamic dispatch per call), and the pair loops inside
-//! each implementation are static. Every operator reads neighbours from a [`Stencil`]: the
-//! positions, kinds and neighbour list of one instant.
+//! A stage calls its operator once (dynamic dispatch per call), and the pair loops inside each
+//! implementation are static. Every operator reads neighbours from a [`Stencil`]: the positions,
+//! kinds and neighbour list of one instant; [`Stencil::sum_over_fluid`] is the pair loop they
+//! share. An operator is built from its own parameters ([`Operator::Parameters`], keys of the
+//! case's `[method]` table) and the [`Context`] of the run, and keeps its own scratch arrays.
 
 pub mod cmps;
+pub mod collision;
+pub mod higher_order_source;
 pub mod mps;
 pub mod sbv;
 pub mod stiffness;
 
+use std::ops::MulAssign;
+
 use rayon::prelude::*;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 
 use crate::model::neighbour::NeighbourList;
 use crate::model::particles::{Kind, Vector};
@@ -17,6 +26,8 @@ use crate::model::space::Space;
 use crate::model::weight::{w, LatticeReference};
 
 pub use cmps::Cmps;
+pub use collision::{CollisionGuard, NoCollision};
+pub use higher_order_source::HigherOrderSource;
 pub use mps::{Laplacian, Mps, StandardSource};
 pub use sbv::StrainBased;
 
@@ -27,6 +38,23 @@ pub struct Stencil<'a, const D: usize> {
     pub kind: &'a [Kind],
     pub neighbours: &'a NeighbourList,
     pub space: &'a Space<D>,
+}
+
+/// A per-particle quantity summed over pairs: a scalar or a vector.
+pub trait PairSum: Copy + Send + MulAssign<f64> {
+    fn zero() -> Self;
+}
+
+impl PairSum for f64 {
+    fn zero() -> Self {
+        0.0
+    }
+}
+
+impl<const D: usize> PairSum for Vector<D> {
+    fn zero() -> Self {
+        Vector::<D>::zeros()
+    }
 }
 
 impl<const D: usize> Stencil<'_, D> {
@@ -43,23 +71,76 @@ impl<const D: usize> Stencil<'_, D> {
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }
+
+    /// The pair loop of every operator: for each fluid particle i, outᵢ = scale · Σⱼ, where
+    /// `pair(i, j, &mut sum)` adds the term of neighbour j (or nothing, to skip it); zero at
+    /// the other particles. In parallel over i, each sum in neighbour order, so the result does
+    /// not depend on the thread count.
+    #[inline]
+    pub fn sum_over_fluid<T: PairSum>(&self, scale: f64, out: &mut [T], pair: impl Fn(usize, usize, &mut T) + Sync) {
+        out.par_iter_mut().enumerate().for_each(|(i, sum)| {
+            *sum = T::zero();
+            if self.kind[i] != Kind::Fluid {
+                return;
+            }
+            for &j in self.neighbours.of(i) {
+                pair(i, j, sum);
+            }
+            *sum *= scale;
+        });
+    }
 }
+
+/// What every operator may read when it is built: the spacing, the lattice references of the
+/// three radii, and the fluid's properties.
+#[derive(Clone, Copy, Debug)]
+pub struct Context {
+    /// l0 [m].
+    pub l0: f64,
+    pub references: References,
+    /// ρ [kg/m³].
+    pub density: f64,
+    /// ν [m²/s].
+    pub kinematic_viscosity: f64,
+}
+
+/// Lattice reference values of the three radii.
+#[derive(Clone, Copy, Debug)]
+pub struct References {
+    pub number_density: LatticeReference,
+    pub gradient: LatticeReference,
+    pub laplacian: LatticeReference,
+}
+
+/// An operator a case can name in `[method]`.
+pub trait Operator: Sized {
+    /// Its name in the case file (`pressure_gradient = "cmps"`).
+    const NAME: &'static str;
+    /// Its parameters: keys of `[method]`, each with a default (serialised to write the case
+    /// as run), so that the operator alone knows them.
+    type Parameters: Serialize + DeserializeOwned + Default;
+
+    fn new<const D: usize>(parameters: Self::Parameters, context: &Context) -> Self;
+
+    /// What is wrong with `parameters`, as (key in `[method]`, message).
+    fn problems(_parameters: &Self::Parameters) -> Vec<(&'static str, String)> {
+        Vec::new()
+    }
+}
+
+/// An operator without parameters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NoParameters {}
 
 /// ⟨∇p⟩ at fluid particles.
 pub trait PressureGradient<const D: usize>: Send + Sync {
-    /// Writes ⟨∇p⟩ᵢ for every fluid particle i and zero elsewhere. `p_hat` is eq 7's minimum.
-    fn gradient(
-        &self,
-        stencil: &Stencil<'_, D>,
-        pressure: &[f64],
-        p_hat: &[f64],
-        reference: &LatticeReference,
-        out: &mut [Vector<D>],
-    );
+    /// Writes ⟨∇p⟩ᵢ for every fluid particle i and zero elsewhere; returns P_s, the largest
+    /// zeroth-order coefficient of the pair term over the fluid particles, the stiffness that
+    /// limits the time step ([`stiffness`]).
+    fn gradient(&mut self, stencil: &Stencil<'_, D>, pressure: &[f64], out: &mut [Vector<D>]) -> f64;
 
-    /// P_s: the largest zeroth-order coefficient of the pair term over the fluid particles, the
-    /// stiffness that limits the time step ([`stiffness`]).
-    fn stiffness_pressure(&self, stencil: &Stencil<'_, D>, pressure: &[f64], p_hat: &[f64]) -> f64;
+    /// Its radius r_e [m].
+    fn radius(&self) -> f64;
 }
 
 /// maxᵢ f(i) over the fluid particles (0 if none), in parallel; a maximum does not depend on
@@ -71,28 +152,62 @@ pub fn fluid_maximum<const D: usize>(stencil: &Stencil<'_, D>, f: impl Fn(usize)
 /// The viscous acceleration ν∇²u at fluid particles.
 pub trait Viscosity<const D: usize>: Send + Sync {
     /// Writes the viscous acceleration of every fluid particle i and zero elsewhere.
-    fn acceleration(
-        &self,
-        stencil: &Stencil<'_, D>,
-        velocity: &[Vector<D>],
-        kinematic_viscosity: f64,
-        reference: &LatticeReference,
-        out: &mut [Vector<D>],
-    );
+    fn acceleration(&self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]);
+
+    /// The ν whose diffusion limits the time step [m²/s] (0 for none).
+    fn diffusivity(&self) -> f64;
+}
+
+/// What the source of the pressure Poisson equation may read: the predicted state.
+pub struct SourceInput<'a, const D: usize> {
+    /// The stencil at r*.
+    pub stencil: &'a Stencil<'a, D>,
+    /// n* at r*.
+    pub n_star: &'a [f64],
+    /// u*.
+    pub velocity: &'a [Vector<D>],
+    pub dt: f64,
 }
 
 /// The right-hand side of the pressure Poisson equation.
-pub trait PpeSource: Send + Sync {
+pub trait PpeSource<const D: usize>: Send + Sync {
     /// Writes bᵢ for every particle, where the PPE is −⟨∇²p⟩ᵢ = bᵢ.
-    fn source(&self, n_star: &[f64], n0: f64, density: f64, dt: f64, out: &mut [f64]);
+    fn source(&mut self, input: &SourceInput<'_, D>, out: &mut [f64]);
+
+    /// The radius it reads neighbours within [m] (0 if it reads none).
+    fn radius(&self) -> f64 {
+        0.0
+    }
+}
+
+/// A correction of the predicted velocities for particles that come too close.
+pub trait Collision<const D: usize>: Send + Sync {
+    /// Whether it changes anything (a guard at distance 0 does not, and the stage is skipped).
+    fn is_active(&self) -> bool;
+
+    /// Writes the velocity change of every particle (zero where none).
+    fn velocity_change(&mut self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]);
 }
 
 /// No viscosity (inviscid runs).
 pub struct NoViscosity;
 
+impl Operator for NoViscosity {
+    const NAME: &'static str = "none";
+    type Parameters = NoParameters;
+
+    fn new<const D: usize>(_: NoParameters, _: &Context) -> Self {
+        NoViscosity
+    }
+}
+
 impl<const D: usize> Viscosity<D> for NoViscosity {
-    fn acceleration(&self, _: &Stencil<'_, D>, _: &[Vector<D>], _: f64, _: &LatticeReference, out: &mut [Vector<D>]) {
+    fn acceleration(&self, _: &Stencil<'_, D>, _: &[Vector<D>], out: &mut [Vector<D>]) {
         out.fill(Vector::<D>::zeros());
+    }
+
+    fn diffusivity(&self) -> f64 {
+        0.0
     }
 }
 

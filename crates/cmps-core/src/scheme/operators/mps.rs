@@ -2,48 +2,60 @@
 //! viscosity and in the PPE, and the number-density source of the PPE.
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
-use super::{PpeSource, PressureGradient, Stencil, Viscosity};
+use super::{minimum_pressure, Context, NoParameters, Operator, PpeSource, PressureGradient, SourceInput, Stencil, Viscosity};
 use crate::model::particles::{Kind, Vector};
 use crate::model::weight::{w, LatticeReference};
 
 /// Eq 6: ⟨∇p⟩ᵢ = (d/n0) Σⱼ (pⱼ − p̂ᵢ) r_ij/|r_ij|² w(|r_ij|), over non-dummy neighbours.
 /// Not antisymmetric in (i, j), so it does not conserve momentum (paper section 3).
-pub struct Mps;
+pub struct Mps {
+    reference: LatticeReference,
+    /// p̂ (eq 7) at the last evaluation.
+    p_hat: Vec<f64>,
+}
+
+impl Operator for Mps {
+    const NAME: &'static str = "mps";
+    type Parameters = NoParameters;
+
+    fn new<const D: usize>(_: NoParameters, context: &Context) -> Self {
+        Self::at(context.references.gradient)
+    }
+}
+
+impl Mps {
+    /// Eq 6 at the radius of `reference`.
+    pub fn at(reference: LatticeReference) -> Self {
+        Self { reference, p_hat: Vec::new() }
+    }
+}
 
 impl<const D: usize> PressureGradient<D> for Mps {
-    fn gradient(
-        &self,
-        stencil: &Stencil<'_, D>,
-        pressure: &[f64],
-        p_hat: &[f64],
-        reference: &LatticeReference,
-        out: &mut [Vector<D>],
-    ) {
-        let scale = D as f64 / reference.n0;
-        out.par_iter_mut().enumerate().for_each(|(i, grad)| {
-            *grad = Vector::<D>::zeros();
-            if stencil.kind[i] != Kind::Fluid {
+    /// P_s = maxᵢ (pᵢ − p̂ᵢ): (pⱼ − p̂ᵢ) = (pⱼ − pᵢ) + (pᵢ − p̂ᵢ).
+    fn gradient(&mut self, stencil: &Stencil<'_, D>, pressure: &[f64], out: &mut [Vector<D>]) -> f64 {
+        let r_e = self.reference.r_e;
+        self.p_hat.resize(stencil.len(), 0.0);
+        minimum_pressure(stencil, pressure, r_e, &mut self.p_hat);
+        let p_hat = &self.p_hat;
+        let stiffness = super::fluid_maximum(stencil, |i| pressure[i] - p_hat[i]);
+        stencil.sum_over_fluid(D as f64 / self.reference.n0, out, |i, j, grad: &mut Vector<D>| {
+            if stencil.kind[j] == Kind::Dummy {
                 return;
             }
-            for &j in stencil.neighbours.of(i) {
-                if stencil.kind[j] == Kind::Dummy {
-                    continue;
-                }
-                let r_ij = stencil.r_ij(i, j);
-                let r2 = r_ij.norm_squared();
-                let w_ij = w(r2.sqrt(), reference.r_e);
-                if w_ij > 0.0 {
-                    *grad += r_ij * ((pressure[j] - p_hat[i]) * w_ij / r2);
-                }
+            let r_ij = stencil.r_ij(i, j);
+            let r2 = r_ij.norm_squared();
+            let w_ij = w(r2.sqrt(), r_e);
+            if w_ij > 0.0 {
+                *grad += r_ij * ((pressure[j] - p_hat[i]) * w_ij / r2);
             }
-            *grad *= scale;
         });
+        stiffness
     }
 
-    /// pᵢ − p̂ᵢ: (pⱼ − p̂ᵢ) = (pⱼ − pᵢ) + (pᵢ − p̂ᵢ).
-    fn stiffness_pressure(&self, stencil: &Stencil<'_, D>, pressure: &[f64], p_hat: &[f64]) -> f64 {
-        super::fluid_maximum(stencil, |i| pressure[i] - p_hat[i])
+    fn radius(&self) -> f64 {
+        self.reference.r_e
     }
 }
 
@@ -55,39 +67,84 @@ pub fn laplacian_weight<const D: usize>(reference: &LatticeReference, r: f64) ->
 
 /// Eq 4 applied to velocity: ν⟨∇²u⟩ᵢ = ν (2d/(λ0 n0)) Σⱼ (uⱼ − uᵢ) w(|r_ij|), over all
 /// neighbours (wall and dummy particles carry the wall velocity: no slip).
-pub struct Laplacian;
+pub struct Laplacian {
+    reference: LatticeReference,
+    /// ν [m²/s].
+    nu: f64,
+}
+
+impl Operator for Laplacian {
+    const NAME: &'static str = "laplacian";
+    type Parameters = NoParameters;
+
+    fn new<const D: usize>(_: NoParameters, context: &Context) -> Self {
+        Self::at(context.references.laplacian, context.kinematic_viscosity)
+    }
+}
+
+impl Laplacian {
+    /// Eq 4 of viscosity `nu` at the radius of `reference`.
+    pub fn at(reference: LatticeReference, nu: f64) -> Self {
+        Self { reference, nu }
+    }
+}
 
 impl<const D: usize> Viscosity<D> for Laplacian {
-    fn acceleration(
-        &self,
-        stencil: &Stencil<'_, D>,
-        velocity: &[Vector<D>],
-        kinematic_viscosity: f64,
-        reference: &LatticeReference,
-        out: &mut [Vector<D>],
-    ) {
-        out.par_iter_mut().enumerate().for_each(|(i, a)| {
-            *a = Vector::<D>::zeros();
-            if stencil.kind[i] != Kind::Fluid {
-                return;
-            }
-            for &j in stencil.neighbours.of(i) {
-                let coefficient = laplacian_weight::<D>(reference, stencil.r_ij(i, j).norm());
-                *a += (velocity[j] - velocity[i]) * coefficient;
-            }
-            *a *= kinematic_viscosity;
+    fn acceleration(&self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]) {
+        let reference = &self.reference;
+        stencil.sum_over_fluid(self.nu, out, |i, j, a: &mut Vector<D>| {
+            let coefficient = laplacian_weight::<D>(reference, stencil.r_ij(i, j).norm());
+            *a += (velocity[j] - velocity[i]) * coefficient;
         });
+    }
+
+    fn diffusivity(&self) -> f64 {
+        self.nu
     }
 }
 
 /// The standard source: bᵢ = γ (ρ/Δt²)(n*ᵢ − n0)/n0, γ the relaxation coefficient.
 pub struct StandardSource {
+    /// γ ∈ (0, 1].
     pub relaxation: f64,
+    /// n0 of the number density's radius.
+    pub n0: f64,
+    /// ρ [kg/m³].
+    pub density: f64,
 }
 
-impl PpeSource for StandardSource {
-    fn source(&self, n_star: &[f64], n0: f64, density: f64, dt: f64, out: &mut [f64]) {
-        let scale = self.relaxation * density / (dt * dt * n0);
-        out.par_iter_mut().zip(n_star.par_iter()).for_each(|(b, n)| *b = scale * (n - n0));
+/// The parameters of [`StandardSource`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct StandardSourceParameters {
+    /// γ ∈ (0, 1]: relaxation of the PPE source term. Default 0.2 (the MPS textbook).
+    pub source_relaxation: f64,
+}
+
+impl Default for StandardSourceParameters {
+    fn default() -> Self {
+        Self { source_relaxation: 0.2 }
+    }
+}
+
+impl Operator for StandardSource {
+    const NAME: &'static str = "standard";
+    type Parameters = StandardSourceParameters;
+
+    fn new<const D: usize>(parameters: Self::Parameters, context: &Context) -> Self {
+        Self { relaxation: parameters.source_relaxation, n0: context.references.number_density.n0, density: context.density }
+    }
+
+    fn problems(parameters: &Self::Parameters) -> Vec<(&'static str, String)> {
+        let gamma = parameters.source_relaxation;
+        if gamma > 0.0 && gamma <= 1.0 { vec![] } else { vec![("source_relaxation", format!("must be in (0, 1], got {gamma}"))] }
+    }
+}
+
+impl<const D: usize> PpeSource<D> for StandardSource {
+    fn source(&mut self, input: &SourceInput<'_, D>, out: &mut [f64]) {
+        let (n0, dt) = (self.n0, input.dt);
+        let scale = self.relaxation * self.density / (dt * dt * n0);
+        out.par_iter_mut().zip(input.n_star.par_iter()).for_each(|(b, n)| *b = scale * (n - n0));
     }
 }

@@ -55,12 +55,31 @@
 //! particles are sheared by more than a few per cent therefore sees a viscosity a few per cent
 //! off, whatever l0.
 
-use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
-use super::{Stencil, Viscosity};
-use crate::setup::case::StrainBasedNormalisation;
-use crate::model::particles::{Kind, Vector};
+use super::{Context, Operator, Stencil, Viscosity};
+use crate::model::particles::Vector;
 use crate::model::weight::LatticeReference;
+
+/// The constant N of eq 27.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StrainBasedNormalisation {
+    /// n0 of eq 27 replaced by the lattice constant that makes simple shear exact.
+    #[default]
+    Consistent,
+    /// Eq 27 as printed: Vⱼ = 1/n0.
+    Paper,
+}
+
+/// The parameters of [`StrainBased`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct StrainBasedParameters {
+    /// "consistent" (exact for simple shear on the lattice, see the module doc) or "paper" (1/n0
+    /// as printed, which under-estimates ν by about a quarter). Default "consistent".
+    pub strain_based_normalisation: StrainBasedNormalisation,
+}
 
 /// Eqs 27–30: ⟨ν∇²u⟩ᵢ = (ν/N) Σⱼ (r_e/r³)[Δu + r̂(r̂·Δu)] over all neighbours within r_e (wall
 /// and dummy particles carry the wall velocity: no slip), N from [`StrainBasedNormalisation`].
@@ -68,16 +87,29 @@ use crate::model::weight::LatticeReference;
 pub struct StrainBased {
     /// The constant N that replaces n0 in eq 27 (n0 itself for the paper's form).
     pub n: f64,
+    /// r_e [m] of the Laplacian's radius.
+    pub r_e: f64,
+    /// ν [m²/s].
+    pub nu: f64,
+}
+
+impl Operator for StrainBased {
+    const NAME: &'static str = "strain-based";
+    type Parameters = StrainBasedParameters;
+
+    fn new<const D: usize>(parameters: StrainBasedParameters, context: &Context) -> Self {
+        Self::at::<D>(context.l0, &context.references.laplacian, parameters.strain_based_normalisation, context.kinematic_viscosity)
+    }
 }
 
 impl StrainBased {
-    /// The operator at the radius of `reference` on the lattice of spacing `l0`.
-    pub fn new<const D: usize>(l0: f64, reference: &LatticeReference, normalisation: StrainBasedNormalisation) -> Self {
+    /// The operator of viscosity `nu` at the radius of `reference` on the lattice of spacing `l0`.
+    pub fn at<const D: usize>(l0: f64, reference: &LatticeReference, normalisation: StrainBasedNormalisation, nu: f64) -> Self {
         let n = match normalisation {
             StrainBasedNormalisation::Consistent => n0_sbv::<D>(l0, reference.r_e),
             StrainBasedNormalisation::Paper => reference.n0,
         };
-        Self { n }
+        Self { n, r_e: reference.r_e, nu }
     }
 }
 
@@ -116,25 +148,15 @@ pub fn pair_term<const D: usize>(r_ij: &Vector<D>, du: &Vector<D>, r_e: f64) -> 
 }
 
 impl<const D: usize> Viscosity<D> for StrainBased {
-    fn acceleration(
-        &self,
-        stencil: &Stencil<'_, D>,
-        velocity: &[Vector<D>],
-        kinematic_viscosity: f64,
-        reference: &LatticeReference,
-        out: &mut [Vector<D>],
-    ) {
-        let scale = kinematic_viscosity / self.n;
-        out.par_iter_mut().enumerate().for_each(|(i, a)| {
-            *a = Vector::<D>::zeros();
-            if stencil.kind[i] != Kind::Fluid {
-                return;
-            }
-            for &j in stencil.neighbours.of(i) {
-                *a += pair_term(&stencil.r_ij(i, j), &(velocity[j] - velocity[i]), reference.r_e);
-            }
-            *a *= scale;
+    fn acceleration(&self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]) {
+        let r_e = self.r_e;
+        stencil.sum_over_fluid(self.nu / self.n, out, |i, j, a: &mut Vector<D>| {
+            *a += pair_term(&stencil.r_ij(i, j), &(velocity[j] - velocity[i]), r_e);
         });
+    }
+
+    fn diffusivity(&self) -> f64 {
+        self.nu
     }
 }
 
@@ -142,6 +164,7 @@ impl<const D: usize> Viscosity<D> for StrainBased {
 mod tests {
     use super::*;
     use crate::model::neighbour::{CellGrid, NeighbourList};
+    use crate::model::particles::Kind;
     use crate::scheme::operators::Laplacian;
     use crate::model::space::Space;
     use rand::{Rng, SeedableRng};
@@ -245,14 +268,14 @@ mod tests {
         positions: &[Vector<D>],
         space: &Space<D>,
         velocity: &[Vector<D>],
-        reference: &LatticeReference,
+        r_e: f64,
     ) -> Vec<Vector<D>> {
-        let grid = CellGrid::build(positions, space, reference.r_e);
-        let neighbours = NeighbourList::build(positions, space, &grid, reference.r_e);
+        let grid = CellGrid::build(positions, space, r_e);
+        let neighbours = NeighbourList::build(positions, space, &grid, r_e);
         let kind = vec![Kind::Fluid; positions.len()];
         let stencil = Stencil { position: positions, kind: &kind, neighbours: &neighbours, space };
         let mut out = vec![Vector::<D>::zeros(); positions.len()];
-        operator.acceleration(&stencil, velocity, NU, reference, &mut out);
+        operator.acceleration(&stencil, velocity, &mut out);
         out
     }
 
@@ -276,7 +299,7 @@ mod tests {
     fn check_quadratic_fields<const D: usize>(side: usize, anisotropy: f64) {
         let (positions, space, interior) = lattice::<D>(side);
         let reference = LatticeReference::on_lattice::<D>(L0, R_E);
-        let sbv = StrainBased::new::<D>(L0, &reference, StrainBasedNormalisation::Consistent);
+        let sbv = StrainBased::at::<D>(L0, &reference, StrainBasedNormalisation::Consistent, NU);
         let centre = positions.len() / 2;
         let (m2, m4, m22) = moments(&positions, centre);
         assert!((0.5 * (m2 + m22) - sbv.n).abs() < ROUND_OFF * sbv.n, "n0_sbv {} vs ½(M2 + M22) = {}", sbv.n, 0.5 * (m2 + m22));
@@ -295,8 +318,8 @@ mod tests {
                 0.5 * (m2 * trace + m4 * h[a][a][a] + m22 * others + 2.0 * m22 * cross)
             });
             let predicted = lattice_sum * (NU / sbv.n);
-            let laplacian = accelerations::<D>(&Laplacian, &positions, &space, &velocity, &reference);
-            let strain = accelerations::<D>(&sbv, &positions, &space, &velocity, &reference);
+            let laplacian = accelerations::<D>(&Laplacian::at(reference, NU), &positions, &space, &velocity, reference.r_e);
+            let strain = accelerations::<D>(&sbv, &positions, &space, &velocity, reference.r_e);
             let scale = NU * 2.0;
             let mut worst_isotropic: f64 = 0.0;
             for i in (0..positions.len()).filter(|&i| interior[i]) {
@@ -330,15 +353,15 @@ mod tests {
     fn linear_fields_give_zero() {
         let (positions, space, interior) = lattice::<2>(13);
         let reference = LatticeReference::on_lattice::<2>(L0, R_E);
-        let sbv = StrainBased::new::<2>(L0, &reference, StrainBasedNormalisation::Consistent);
+        let sbv = StrainBased::at::<2>(L0, &reference, StrainBasedNormalisation::Consistent, NU);
         for gradient in [[[1.0, 0.0], [0.0, -1.0]], [[0.0, 2.0], [0.0, 0.0]], [[0.3, -0.7], [1.1, 0.4]]] {
             let field = Field::<2> { name: "linear", gradient, hessian: [[[0.0; 2]; 2]; 2] };
             let velocity: Vec<Vector<2>> = positions.iter().map(|x| field.at(x) + Vector::<2>::new(0.5, -0.25)).collect();
             // Scale of one pair term: ν |∇u| l0 · r_e/l0³.
             let scale = NU * 2.0 * R_E / (L0 * L0);
             for (name, a) in [
-                ("eq 4", accelerations::<2>(&Laplacian, &positions, &space, &velocity, &reference)),
-                ("SBV", accelerations::<2>(&sbv, &positions, &space, &velocity, &reference)),
+                ("eq 4", accelerations::<2>(&Laplacian::at(reference, NU), &positions, &space, &velocity, reference.r_e)),
+                ("SBV", accelerations::<2>(&sbv, &positions, &space, &velocity, reference.r_e)),
             ] {
                 for i in (0..positions.len()).filter(|&i| interior[i]) {
                     assert!(a[i].norm() < ROUND_OFF * scale, "{name} on ∇u = {gradient:?}: {:?}, expected 0", a[i].as_slice());
@@ -354,8 +377,8 @@ mod tests {
         const QUOTED: f64 = 5e-5;
         for (r_e, expected) in [(2.1, 0.8223), (3.1, 0.7523), (4.0, 0.6900)] {
             let reference = LatticeReference::on_lattice::<2>(L0, r_e * L0);
-            let paper = StrainBased::new::<2>(L0, &reference, StrainBasedNormalisation::Paper);
-            let consistent = StrainBased::new::<2>(L0, &reference, StrainBasedNormalisation::Consistent);
+            let paper = StrainBased::at::<2>(L0, &reference, StrainBasedNormalisation::Paper, NU);
+            let consistent = StrainBased::at::<2>(L0, &reference, StrainBasedNormalisation::Consistent, NU);
             let ratio = consistent.n / paper.n;
             assert!((ratio - expected).abs() < QUOTED, "r_e = {r_e} l0: paper/consistent = {ratio:.5}, documented {expected}");
         }
@@ -376,7 +399,7 @@ mod tests {
     #[test]
     fn sheared_lattice_shows_the_jump_at_the_cut_off() {
         let reference = LatticeReference::on_lattice::<2>(L0, R_E);
-        let sbv = StrainBased::new::<2>(L0, &reference, StrainBasedNormalisation::Consistent);
+        let sbv = StrainBased::at::<2>(L0, &reference, StrainBasedNormalisation::Consistent, NU);
         let field = quadratic("(y², 0)", &[(0, 1, 1, 2.0)]);
         let side = 21i64;
         let departure = |gamma: f64, operator: &dyn Viscosity<2>| {
@@ -388,17 +411,17 @@ mod tests {
                 .collect();
             let velocity: Vec<Vector<2>> = positions.iter().map(|x| Vector::<2>::new(field.at(&Vector::<3>::new(x[0], x[1], 0.0))[0], 0.0)).collect();
             let space = Space::new(Vector::<2>::repeat(-(side as f64) * L0), Vector::<2>::repeat(side as f64 * L0), [false; 2]);
-            let a = accelerations::<2>(operator, &positions, &space, &velocity, &reference);
+            let a = accelerations::<2>(operator, &positions, &space, &velocity, reference.r_e);
             let centre = (side * side / 2) as usize;
             (a[centre][0] - 2.0 * NU).abs() / (2.0 * NU)
         };
         for gamma in [0.0, 0.02, 0.04, SMALL_SHEAR] {
-            for (name, operator) in [("eq 4", &Laplacian as &dyn Viscosity<2>), ("SBV", &sbv)] {
+            for (name, operator) in [("eq 4", &Laplacian::at(reference, NU) as &dyn Viscosity<2>), ("SBV", &sbv)] {
                 let e = departure(gamma, operator);
                 assert!(e < SHEARED_LATTICE_DRIFT, "{name} on a lattice sheared by γ = {gamma}: departs {e:.4} from ν∇²u, allowed {SHEARED_LATTICE_DRIFT}");
             }
         }
-        let (e_sbv, e_lap) = (departure(0.1, &sbv), departure(0.1, &Laplacian));
+        let (e_sbv, e_lap) = (departure(0.1, &sbv), departure(0.1, &Laplacian::at(reference, NU)));
         println!("γ = 0.1: SBV departs {e_sbv:.4}, eq 4 departs {e_lap:.4}");
         assert!(e_sbv > CUT_OFF_JUMP && e_lap < SHEARED_LATTICE_DRIFT, "γ = 0.1: SBV departs {e_sbv:.4} (expected a jump > {CUT_OFF_JUMP}), eq 4 {e_lap:.4} (expected < {SHEARED_LATTICE_DRIFT})");
     }
@@ -414,8 +437,8 @@ mod tests {
         let l0 = 0.04;
         let reference = LatticeReference::on_lattice::<2>(l0, 3.1 * l0);
         for normalisation in [StrainBasedNormalisation::Consistent, StrainBasedNormalisation::Paper] {
-            let sbv = StrainBased::new::<2>(l0, &reference, normalisation);
-            let a = accelerations::<2>(&sbv, &positions, &space, &velocity, &reference);
+            let sbv = StrainBased::at::<2>(l0, &reference, normalisation, NU);
+            let a = accelerations::<2>(&sbv, &positions, &space, &velocity, reference.r_e);
             let total: Vector<2> = a.iter().sum();
             let magnitude: f64 = a.iter().map(|x| x.norm()).sum();
             assert!(total.norm() < MOMENTUM_ROUND_OFF * magnitude, "{normalisation:?}: Σ aᵢ = {:?} against Σ|aᵢ| = {magnitude:e}", total.as_slice());

@@ -12,7 +12,7 @@
 //!
 //! Δt ≤ C_p · l0 · √(ρ / P_s),   P_s = maxᵢ P_sᵢ over the fluid particles
 //!
-//! (for CMPS with 2p̂ᵢ in place of 2pᵢ, see `Cmps::stiffness_pressure`). C_p = 0.5 keeps the
+//! (for CMPS with 2p̂ᵢ in place of 2pᵢ, see the `PressureGradient` impl of `Cmps`). C_p = 0.5 keeps the
 //! stress scenes of tests/stress.rs stable; 1.0 lets the 1.5 m wide drop explode.
 //!
 //! For MPS, P_s is a pressure *difference* across one neighbourhood, of order |∇p|·r_e. For CMPS
@@ -24,7 +24,7 @@
 //! three steps). No limit taken from the speeds before the contact sees it coming, since the
 //! pressure appears within one step: so the step is checked after its solve, and a step that
 //! breaks the limit is taken again from its start with a smaller Δt
-//! ([`crate::scheme::step::Simulation::step`]). The next step starts from the limit of the last one's
+//! ([`crate::scheme::Simulation::step`]). The next step starts from the limit of the last one's
 //! P_s, so a sustained pressure (deep still water) costs no repeated solves.
 //!
 //! A limit of the same form is the acoustic Courant condition of weakly compressible SPH with a

@@ -195,7 +195,7 @@ mod tests {
     #[test]
     fn the_estimate_is_close_to_the_particles_built() {
         let case = dam_break(0.01);
-        let built = crate::scheme::step::Simulation::<2>::new(&case).unwrap().particles.len() as f64;
+        let built = crate::scheme::Simulation::<2>::new(&case).unwrap().particles.len() as f64;
         let estimate = case.estimate_size();
         assert!(
             (estimate.particles - built).abs() <= COUNT_TOLERANCE * built,

@@ -44,14 +44,17 @@ impl Case {
     /// Parses TOML text with overrides but without the value checks (for `cmps check`, which
     /// lists every problem with [`Case::problems`]).
     pub fn parse_unchecked(text: &str, overrides: &[(String, String)]) -> Result<Self> {
-        if overrides.is_empty() {
-            return toml::from_str(text).map_err(parse_error);
-        }
-        let mut table = parse_table(text)?;
-        for (key, value) in overrides {
-            set_key(&mut table, key, value)?;
-        }
-        toml::Value::Table(table).try_into().map_err(parse_error)
+        let mut case: Self = if overrides.is_empty() {
+            toml::from_str(text).map_err(parse_error)?
+        } else {
+            let mut table = parse_table(text)?;
+            for (key, value) in overrides {
+                set_key(&mut table, key, value)?;
+            }
+            toml::Value::Table(table).try_into().map_err(parse_error)?
+        };
+        crate::scheme::registry::fill_defaults(&mut case.method);
+        Ok(case)
     }
 
     /// Parses TOML text after applying overrides `(key.path, value)`, where value is TOML
@@ -327,7 +330,7 @@ impl Validator {
             }
         }
         let m = &case.method;
-        let radii = [("method.radius_number_density", m.radius_number_density), ("method.radius_laplacian", m.radius_laplacian)]
+        let radii = [("method.radius_number_density".to_string(), m.radius_number_density), ("method.radius_laplacian".to_string(), m.radius_laplacian)]
             .into_iter()
             .chain(m.radius_gradient.keyed());
         let radii_ok = radii.clone().all(|(_, r)| r.is_finite() && r > 1.0);
@@ -339,16 +342,8 @@ impl Validator {
         if !(m.surface_threshold > 0.0 && m.surface_threshold < 1.0) {
             self.problem("method.surface_threshold", format!("must be in (0, 1), got {}", m.surface_threshold));
         }
-        if !(m.source_relaxation > 0.0 && m.source_relaxation <= 1.0) {
-            self.problem("method.source_relaxation", format!("must be in (0, 1], got {}", m.source_relaxation));
-        }
         self.non_negative("method.compressibility", m.compressibility);
-        if !(m.collision_distance >= 0.0 && m.collision_distance < 1.0) {
-            self.problem("method.collision_distance", format!("must be in [0, 1) (units of the spacing), got {}", m.collision_distance));
-        }
-        if !(0.0..=1.0).contains(&m.collision_restitution) {
-            self.problem("method.collision_restitution", format!("must be in [0, 1], got {}", m.collision_restitution));
-        }
+        self.problems.extend(crate::scheme::registry::problems(m));
         let t = &case.time;
         self.non_negative("time.end", t.end);
         self.positive("time.courant", t.courant);
@@ -458,7 +453,7 @@ end = 0.1
         ];
         let case = Case::from_toml_str_with_overrides(MINIMAL, &overrides).unwrap();
         assert_eq!(case.particles.spacing, 0.025);
-        assert_eq!(case.method.pressure_gradient, PressureGradientKind::Cmps);
+        assert_eq!(case.method.pressure_gradient, "cmps");
         match &case.fluid.region[0] {
             Region::Box { max, .. } => assert_eq!(max, &vec![0.4, 0.3]),
             other => panic!("unexpected region {other:?}"),

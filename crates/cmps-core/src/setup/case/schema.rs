@@ -239,25 +239,26 @@ pub struct Tank {
     pub max: Vec<f64>,
 }
 
-/// Operator choices and their parameters.
+/// Operator choices and the parameters every scheme shares. Each operator is chosen by name
+/// among those of `crate::scheme::registry`, and its own parameters (the keys it documents on
+/// its `Parameters` type, e.g. `source_relaxation` of the standard source) sit in this table
+/// too; keys that no operator takes are errors.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct Method {
     /// "mps" (eq 6) or "cmps" (eq 25). Default "mps".
-    #[serde(default)]
-    pub pressure_gradient: PressureGradientKind,
-    /// The reference pressure subtracted in the CMPS pair term (eq 25): "zero" (consistent;
-    /// see `operators::cmps`) or "neighbour-minimum" ((p̂ᵢ + p̂ⱼ) as printed). Default "zero".
-    #[serde(default)]
-    pub cmps_reference: CmpsReference,
+    #[serde(default = "default_pressure_gradient")]
+    pub pressure_gradient: String,
     /// "laplacian" (eq 4), "strain-based" (eqs 27–30) or "none". Default "laplacian".
-    #[serde(default)]
-    pub viscosity: ViscosityKind,
-    /// The constant of the strain-based viscosity (eq 27): "consistent" (exact for simple shear
-    /// on the lattice, see `operators::sbv`) or "paper" (1/n0 as printed, which under-estimates
-    /// ν by about a quarter). Default "consistent".
-    #[serde(default)]
-    pub strain_based_normalisation: StrainBasedNormalisation,
+    #[serde(default = "default_viscosity_name")]
+    pub viscosity: String,
+    /// The source of the PPE: "standard", γ(ρ/Δt²)(n* − n0)/n0 (the MPS textbook), or
+    /// "higher-order" (HS, Khayyer & Gotoh 2009: the rate of change of n). Default "standard".
+    #[serde(default = "default_source")]
+    pub source: String,
+    /// The stage after the predictor for particles that come too close: "guard" (the MPS
+    /// textbook's collision guard) or "none". Default "guard".
+    #[serde(default = "default_collision")]
+    pub collision: String,
     /// Radius of the number density, × l0. Default 2.1.
     #[serde(default = "default_radius_small")]
     pub radius_number_density: f64,
@@ -271,9 +272,6 @@ pub struct Method {
     /// β: a particle with n* < β·n0 is on the free surface (p = 0). Default 0.97.
     #[serde(default = "default_surface_threshold")]
     pub surface_threshold: f64,
-    /// γ ∈ (0, 1]: relaxation of the PPE source term. Default 0.2 (the MPS textbook).
-    #[serde(default = "default_source_relaxation")]
-    pub source_relaxation: f64,
     /// Artificial compressibility α [1/Pa] adding ρα/Δt² to the PPE diagonal. Default 0.45e-9
     /// (the MPS textbook). 0 disables it.
     #[serde(default = "default_compressibility")]
@@ -281,50 +279,46 @@ pub struct Method {
     /// Set negative pressures to zero after the solve. Default true (the MPS textbook).
     #[serde(default = "default_true")]
     pub clamp_negative_pressure: bool,
-    /// Collision guard distance, × l0: pairs approaching closer exchange an impulse. 0 disables.
-    /// Default 0.5.
-    #[serde(default = "default_collision_distance")]
-    pub collision_distance: f64,
-    /// Restitution coefficient of the collision guard. Default 0.2.
-    #[serde(default = "default_collision_restitution")]
-    pub collision_restitution: f64,
+    /// The chosen operators' own parameters, by key (checked by the operators' registry).
+    #[serde(flatten)]
+    pub parameters: toml::Table,
 }
 
 impl Default for Method {
     fn default() -> Self {
         Self {
-            pressure_gradient: PressureGradientKind::default(),
-            cmps_reference: CmpsReference::default(),
-            viscosity: ViscosityKind::default(),
-            strain_based_normalisation: StrainBasedNormalisation::default(),
+            pressure_gradient: default_pressure_gradient(),
+            viscosity: default_viscosity_name(),
+            source: default_source(),
+            collision: default_collision(),
             radius_number_density: default_radius_small(),
             radius_gradient: GradientRadius::default(),
             radius_laplacian: default_radius_laplacian(),
             surface_threshold: default_surface_threshold(),
-            source_relaxation: default_source_relaxation(),
             compressibility: default_compressibility(),
             clamp_negative_pressure: true,
-            collision_distance: default_collision_distance(),
-            collision_restitution: default_collision_restitution(),
+            parameters: toml::Table::new(),
         }
     }
 }
 
 impl Method {
-    /// The pressure gradient's radius for the chosen gradient, × l0.
+    /// The pressure gradient's radius for the chosen gradient, × l0 (the default where a
+    /// per-gradient table lacks it, which validation reports).
     pub fn gradient_radius(&self) -> f64 {
-        self.radius_gradient.for_gradient(self.pressure_gradient)
+        self.radius_gradient.for_gradient(&self.pressure_gradient).unwrap_or_else(default_radius_small)
     }
 }
 
-/// The radius of the pressure gradient, × l0: the same for both gradients, or one for each, so
+/// The radius of the pressure gradient, × l0: the same for every gradient, or one for each, so
 /// that a case can be run with either (`--set method.pressure_gradient=…`) at the radius that
 /// suits it (CMPS keeps a wave's height better at a wider radius: `docs/breaker.md`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged, expecting = "a number, or a table { mps = R, cmps = R } (radii × l0)")]
 pub enum GradientRadius {
     Both(f64),
-    PerGradient { mps: f64, cmps: f64 },
+    /// By the gradient's name.
+    PerGradient(std::collections::BTreeMap<String, f64>),
 }
 
 impl Default for GradientRadius {
@@ -334,25 +328,35 @@ impl Default for GradientRadius {
 }
 
 impl GradientRadius {
-    pub fn for_gradient(self, gradient: PressureGradientKind) -> f64 {
-        match (self, gradient) {
-            (GradientRadius::Both(r), _) => r,
-            (GradientRadius::PerGradient { mps, .. }, PressureGradientKind::Mps) => mps,
-            (GradientRadius::PerGradient { cmps, .. }, PressureGradientKind::Cmps) => cmps,
+    /// The radius of the gradient named `gradient`, if set.
+    pub fn for_gradient(&self, gradient: &str) -> Option<f64> {
+        match self {
+            GradientRadius::Both(r) => Some(*r),
+            GradientRadius::PerGradient(radii) => radii.get(gradient).copied(),
         }
     }
 
     /// Every radius it holds, with the key that sets it.
-    pub fn keyed(self) -> Vec<(&'static str, f64)> {
+    pub fn keyed(&self) -> Vec<(String, f64)> {
         match self {
-            GradientRadius::Both(r) => vec![("method.radius_gradient", r)],
-            GradientRadius::PerGradient { mps, cmps } => {
-                vec![("method.radius_gradient.mps", mps), ("method.radius_gradient.cmps", cmps)]
-            }
+            GradientRadius::Both(r) => vec![("method.radius_gradient".to_string(), *r)],
+            GradientRadius::PerGradient(radii) => radii.iter().map(|(name, r)| (format!("method.radius_gradient.{name}"), *r)).collect(),
         }
     }
 }
 
+fn default_pressure_gradient() -> String {
+    "mps".to_string()
+}
+fn default_viscosity_name() -> String {
+    "laplacian".to_string()
+}
+fn default_source() -> String {
+    "standard".to_string()
+}
+fn default_collision() -> String {
+    "guard".to_string()
+}
 fn default_radius_small() -> f64 {
     2.1
 }
@@ -362,20 +366,11 @@ fn default_radius_laplacian() -> f64 {
 fn default_surface_threshold() -> f64 {
     0.97
 }
-fn default_source_relaxation() -> f64 {
-    0.2
-}
 fn default_compressibility() -> f64 {
     0.45e-9
 }
 fn default_true() -> bool {
     true
-}
-fn default_collision_distance() -> f64 {
-    0.5
-}
-fn default_collision_restitution() -> f64 {
-    0.2
 }
 
 /// A wall that moves along x on a prescribed trajectory (2D).
@@ -400,49 +395,6 @@ pub struct Wavemaker {
 #[serde(rename_all = "kebab-case")]
 pub enum WavemakerKind {
     PistonSolitary,
-}
-
-/// The reference pressure of the CMPS pair term.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum CmpsReference {
-    /// Eq 25 with the pressures themselves: (pᵢ + pⱼ).
-    #[default]
-    Zero,
-    /// Eq 25 as printed: (pᵢ + pⱼ) − (p̂ᵢ + p̂ⱼ).
-    NeighbourMinimum,
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum PressureGradientKind {
-    /// Koshizuka et al. 1998, paper eq 6.
-    #[default]
-    Mps,
-    /// Khayyer & Gotoh 2008, paper eq 25.
-    Cmps,
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ViscosityKind {
-    /// Paper eq 4.
-    #[default]
-    Laplacian,
-    /// Paper eqs 27–30 (CMPS-SBV).
-    #[serde(rename = "strain-based")]
-    StrainBased,
-    None,
-}
-
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum StrainBasedNormalisation {
-    /// n0 of eq 27 replaced by the lattice constant that makes simple shear exact.
-    #[default]
-    Consistent,
-    /// Eq 27 as printed: Vⱼ = 1/n0.
-    Paper,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,179 @@
+//! Every operator a case can name, by the stage it fills: adding an operator is its own file
+//! under `operators/` and one line here.
+//!
+//! An entry knows the operator's name, its parameters' defaults (which are also the `[method]`
+//! keys it owns), how to check them and how to build it. The case's validation asks the registry
+//! which names and keys exist ([`problems`]), and the case as run lists the defaults of the
+//! chosen operators ([`fill_defaults`]).
+
+use serde::de::DeserializeOwned;
+
+use super::operators::{
+    Cmps, Collision, CollisionGuard, Context, HigherOrderSource, Laplacian, Mps, NoCollision, NoViscosity, Operator, PpeSource,
+    PressureGradient, StandardSource, StrainBased, Viscosity,
+};
+use crate::setup::case::{Method, Problem};
+
+/// One operator of a stage, producing a `Box<T>`.
+pub struct Entry<T: ?Sized> {
+    pub name: &'static str,
+    /// Its parameters' defaults, keyed as in `[method]`.
+    pub defaults: fn() -> toml::Table,
+    /// What is wrong with its parameters among `parameters`, as (key in `[method]`, message).
+    problems: fn(&toml::Table) -> Vec<(String, String)>,
+    build: Box<dyn Fn(&toml::Table, &Context) -> Box<T>>,
+}
+
+impl<T: ?Sized + 'static> Entry<T> {
+    /// The entry of operator `O`, boxed as `T` by `boxed`.
+    fn of<O: Operator + 'static, const D: usize>(boxed: fn(O) -> Box<T>) -> Self {
+        Entry {
+            name: O::NAME,
+            defaults: || toml::Table::try_from(O::Parameters::default()).unwrap_or_default(),
+            problems: |parameters| match parse::<O::Parameters>(parameters, &defaults_of::<O>()) {
+                Ok(p) => O::problems(&p).into_iter().map(|(key, message)| (key.to_string(), message)).collect(),
+                Err(problem) => vec![problem],
+            },
+            build: Box::new(move |parameters, context| {
+                boxed(O::new::<D>(parse(parameters, &defaults_of::<O>()).unwrap_or_default(), context))
+            }),
+        }
+    }
+
+    /// Builds the operator from the `[method]` parameters (checked by [`problems`] first; a
+    /// parameter that does not parse gives the defaults).
+    pub fn build(&self, parameters: &toml::Table, context: &Context) -> Box<T> {
+        (self.build)(parameters, context)
+    }
+}
+
+fn defaults_of<O: Operator>() -> toml::Table {
+    toml::Table::try_from(O::Parameters::default()).unwrap_or_default()
+}
+
+/// The operator's parameters from the keys of `parameters` that it owns (those of `defaults`),
+/// one key at a time, so that a bad value names its key.
+fn parse<P: DeserializeOwned>(parameters: &toml::Table, defaults: &toml::Table) -> Result<P, (String, String)> {
+    let mut own = toml::Table::new();
+    for key in defaults.keys() {
+        if let Some(value) = parameters.get(key) {
+            let single: toml::Table = [(key.clone(), value.clone())].into_iter().collect();
+            toml::Value::Table(single).try_into::<P>().map_err(|e| (key.clone(), e.to_string().trim_end().to_string()))?;
+            own.insert(key.clone(), value.clone());
+        }
+    }
+    toml::Value::Table(own).try_into::<P>().map_err(|e| (String::new(), e.to_string()))
+}
+
+/// The pressure gradients: `method.pressure_gradient`.
+pub fn pressure_gradients<const D: usize>() -> Vec<Entry<dyn PressureGradient<D>>> {
+    vec![Entry::of::<Mps, D>(|o| Box::new(o)), Entry::of::<Cmps, D>(|o| Box::new(o))]
+}
+
+/// The viscous terms: `method.viscosity`.
+pub fn viscosities<const D: usize>() -> Vec<Entry<dyn Viscosity<D>>> {
+    vec![
+        Entry::of::<Laplacian, D>(|o| Box::new(o)),
+        Entry::of::<StrainBased, D>(|o| Box::new(o)),
+        Entry::of::<NoViscosity, D>(|o| Box::new(o)),
+    ]
+}
+
+/// The PPE sources: `method.source`.
+pub fn sources<const D: usize>() -> Vec<Entry<dyn PpeSource<D>>> {
+    vec![Entry::of::<StandardSource, D>(|o| Box::new(o)), Entry::of::<HigherOrderSource, D>(|o| Box::new(o))]
+}
+
+/// The collision stages: `method.collision`.
+pub fn collisions<const D: usize>() -> Vec<Entry<dyn Collision<D>>> {
+    vec![Entry::of::<CollisionGuard, D>(|o| Box::new(o)), Entry::of::<NoCollision, D>(|o| Box::new(o))]
+}
+
+/// The names, defaults and checks of one stage, without its dimension.
+struct Stage {
+    key: &'static str,
+    chosen: String,
+    /// (name, defaults, problems) of each operator.
+    operators: Vec<(&'static str, toml::Table, fn(&toml::Table) -> Vec<(String, String)>)>,
+}
+
+fn stage<T: ?Sized>(key: &'static str, chosen: &str, entries: Vec<Entry<T>>) -> Stage {
+    Stage { key, chosen: chosen.to_string(), operators: entries.iter().map(|e| (e.name, (e.defaults)(), e.problems)).collect() }
+}
+
+/// Every stage of `method` (the registry does not depend on the dimension: 2D stands for both).
+fn stages(method: &Method) -> [Stage; 4] {
+    [
+        stage("pressure_gradient", &method.pressure_gradient, pressure_gradients::<2>()),
+        stage("viscosity", &method.viscosity, viscosities::<2>()),
+        stage("source", &method.source, sources::<2>()),
+        stage("collision", &method.collision, collisions::<2>()),
+    ]
+}
+
+/// Finds the entry named `name` of a stage (validated by [`problems`]).
+pub fn find<'a, T: ?Sized>(entries: &'a [Entry<T>], name: &str) -> Option<&'a Entry<T>> {
+    entries.iter().find(|e| e.name == name)
+}
+
+/// `a`, `` `a` or `b` ``, `` `a`, `b` or `c` ``.
+fn alternatives(names: &[&str]) -> String {
+    let quoted: Vec<String> = names.iter().map(|n| format!("`{n}`")).collect();
+    match quoted.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}
+
+/// Every problem of `[method]`'s operators: unknown names, keys that no operator takes, and the
+/// chosen operators' parameter problems.
+pub fn problems(method: &Method) -> Vec<Problem> {
+    let mut problems = Vec::new();
+    let stages = stages(method);
+    for stage in &stages {
+        let names: Vec<&str> = stage.operators.iter().map(|o| o.0).collect();
+        match stage.operators.iter().find(|o| o.0 == stage.chosen) {
+            None => problems.push(Problem {
+                key: format!("method.{}", stage.key),
+                message: format!("unknown variant `{}`, expected {}", stage.chosen, alternatives(&names)),
+            }),
+            Some((_, _, check)) => problems.extend(
+                check(&method.parameters).into_iter().map(|(key, message)| Problem { key: format!("method.{key}"), message }),
+            ),
+        }
+    }
+    for key in method.parameters.keys() {
+        if !stages.iter().flat_map(|s| &s.operators).any(|o| o.1.contains_key(key)) {
+            problems.push(Problem { key: format!("method.{key}"), message: "unknown key: neither a [method] key nor a parameter of any operator".into() });
+        }
+    }
+    let gradients: Vec<&str> = stages[0].operators.iter().map(|o| o.0).collect();
+    if let crate::setup::case::GradientRadius::PerGradient(radii) = &method.radius_gradient {
+        for name in radii.keys().filter(|n| !gradients.contains(&n.as_str())) {
+            problems.push(Problem {
+                key: format!("method.radius_gradient.{name}"),
+                message: format!("`{name}` is not a pressure gradient ({}): a number, or a table {{ mps = R, cmps = R }} (radii × l0)", alternatives(&gradients)),
+            });
+        }
+        if gradients.contains(&method.pressure_gradient.as_str()) && !radii.contains_key(&method.pressure_gradient) {
+            problems.push(Problem {
+                key: "method.radius_gradient".into(),
+                message: format!("has no radius for the chosen gradient `{}`", method.pressure_gradient),
+            });
+        }
+    }
+    problems
+}
+
+/// Writes the defaults of the chosen operators' parameters into `method.parameters` where the
+/// case does not set them, so that the case as run lists every value used.
+pub fn fill_defaults(method: &mut Method) {
+    for stage in stages(method) {
+        if let Some((_, defaults, _)) = stage.operators.iter().find(|o| o.0 == stage.chosen) {
+            for (key, value) in defaults {
+                method.parameters.entry(key.clone()).or_insert_with(|| value.clone());
+            }
+        }
+    }
+}

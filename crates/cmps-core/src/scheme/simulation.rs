@@ -1,0 +1,194 @@
+//! A running simulation: the particles, the scheme that moves them, and the clock.
+
+use crate::analysis::diagnostics::{self, Diagnostics, EnergyBudget};
+use crate::error::{Error, Result};
+use crate::model::neighbour::{CellGrid, NeighbourList};
+use crate::model::particles::{Kind, Particles, Vector};
+use crate::model::space::Space;
+use crate::scheme::divergence::DivergenceBounds;
+use crate::scheme::operators::{self, References, Stencil};
+use crate::scheme::ppe::{PressureSolver, SolveReport};
+use crate::scheme::Scheme;
+use crate::setup::case::Case;
+use crate::setup::geometry;
+use crate::setup::wavemaker::Wavemaker;
+
+/// Per-step scratch arrays, kept between steps so the loop does not allocate.
+#[derive(Default)]
+pub(super) struct Scratch<const D: usize> {
+    pub grid: CellGrid<D>,
+    pub neighbours: NeighbourList,
+    pub acceleration: Vec<Vector<D>>,
+    pub n_star: Vec<f64>,
+    pub source: Vec<f64>,
+    pub grad_p: Vec<Vector<D>>,
+    pub velocity_change: Vec<Vector<D>>,
+    pub keep: Vec<bool>,
+    /// The pressure field with dummy pressures extrapolated; swapped with the particles'.
+    pub pressure_with_dummies: Vec<f64>,
+    /// The particles at the start of the step, to take it again with a smaller Δt.
+    pub start: Particles<D>,
+}
+
+/// A running simulation: the particles, the scheme, and the clock.
+pub struct Simulation<const D: usize> {
+    /// The case it was built from, for the outputs (the step reads only `scheme`).
+    case: Case,
+    pub particles: Particles<D>,
+    pub(super) scheme: Scheme<D>,
+    pub(super) space: Space<D>,
+    pub(super) l0: f64,
+    pub(super) density: f64,
+    pub(super) gravity: Vector<D>,
+    /// mᵢ = ρ l0^d.
+    pub(super) mass: f64,
+    pub(super) solver: PressureSolver,
+    // The clock and counters: with the particles, the state a checkpoint saves (crate::io::checkpoint).
+    pub(crate) time: f64,
+    pub(crate) step_count: u64,
+    pub(crate) removed: usize,
+    pub(crate) last: Diagnostics,
+    /// P_s of the last step [Pa], whose pressure Courant limit caps the next Δt.
+    pub(crate) stiffness_pressure: f64,
+    pub(super) bounds: DivergenceBounds,
+    pub(super) scratch: Scratch<D>,
+    /// Each wavemaker with the indices of the particles of its wall. Boundary particles come
+    /// first and are never removed, so these indices stay valid.
+    pub(super) wavemakers: Vec<(Wavemaker, Vec<usize>)>,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Builds the initial particles of a case. The case must be of dimension `D`.
+    pub fn new(case: &Case) -> Result<Self> {
+        case.check()?;
+        if case.domain.dimension != D {
+            return Err(Error::case("domain.dimension", format!("is {}, but this simulation is {D}D", case.domain.dimension)));
+        }
+        let l0 = case.particles.spacing;
+        let vector = |v: &[f64]| Vector::<D>::from_fn(|k, _| v.get(k).copied().unwrap_or(0.0));
+        let mut periodic = [false; D];
+        for axis in &case.domain.periodic {
+            periodic[axis.index()] = true;
+        }
+        let space = Space::new(vector(&case.domain.min), vector(&case.domain.max), periodic);
+        let scheme = Scheme::new(case)?;
+        let geometry::Built { mut particles, wall_of } = geometry::build::<D>(case);
+        let g = case.fluid.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let wavemakers = case
+            .wavemaker
+            .iter()
+            .map(|w| {
+                let moving = (0..wall_of.len()).filter(|&i| wall_of[i] == w.wall).collect();
+                (Wavemaker::from_case(w, g), moving)
+            })
+            .collect();
+        let keep: Vec<bool> = particles.position.iter_mut().map(|x| space.wrap(x)).collect();
+        let outside = keep.iter().filter(|k| !**k).count();
+        if outside > 0 {
+            let first = keep.iter().position(|k| !*k).unwrap_or(0);
+            return Err(Error::case(
+                "domain",
+                format!("{outside} initial particles (walls included) lie outside the domain box, e.g. at {:?}", particles.position[first].as_slice()),
+            ));
+        }
+        if particles.fluid_count() == 0 {
+            return Err(Error::case("fluid.region", "the regions hold no fluid particle (all behind walls or empty)"));
+        }
+        let mut simulation = Self {
+            case: case.clone(),
+            space,
+            l0,
+            density: case.fluid.density,
+            gravity: vector(&case.fluid.gravity),
+            mass: case.fluid.density * l0.powi(D as i32),
+            scheme,
+            solver: PressureSolver::default(),
+            time: 0.0,
+            step_count: 0,
+            removed: 0,
+            last: Diagnostics::default(),
+            stiffness_pressure: 0.0,
+            bounds: DivergenceBounds::new(case, &particles, g),
+            scratch: Scratch::default(),
+            particles: Particles::default(),
+            wavemakers,
+        };
+        particles.number_density = simulation.number_density_of(&particles);
+        simulation.particles = particles;
+        simulation.last = simulation.measure(0.0, SolveReport::default(), 0.0);
+        Ok(simulation)
+    }
+
+    fn number_density_of(&mut self, particles: &Particles<D>) -> Vec<f64> {
+        let s = &mut self.scratch;
+        let cutoff = self.scheme.cutoff;
+        s.grid.rebuild(&particles.position, &self.space, cutoff);
+        s.neighbours.rebuild(&particles.position, &self.space, &s.grid, cutoff);
+        let stencil = Stencil { position: &particles.position, kind: &particles.kind, neighbours: &s.neighbours, space: &self.space };
+        let mut n = vec![0.0; particles.len()];
+        operators::number_density(&stencil, self.scheme.references.number_density.r_e, &mut n);
+        n
+    }
+
+    pub fn case(&self) -> &Case {
+        &self.case
+    }
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+    pub fn step_count(&self) -> u64 {
+        self.step_count
+    }
+    pub fn references(&self) -> &References {
+        &self.scheme.references
+    }
+    pub fn mass(&self) -> f64 {
+        self.mass
+    }
+    /// The gravity of the potential energy: its components along the bounded axes. Along a
+    /// periodic axis a particle that wraps would make the potential jump; there the body force's
+    /// work is kinetic energy gained in the predictor (a driven periodic channel).
+    pub fn potential_gravity(&self) -> Vector<D> {
+        Vector::<D>::from_fn(|k, _| if self.space.periodic[k] { 0.0 } else { self.gravity[k] })
+    }
+    pub fn space(&self) -> &Space<D> {
+        &self.space
+    }
+    /// Diagnostics of the last step (or of the initial state).
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.last
+    }
+
+    pub(super) fn measure(&self, dt: f64, report: SolveReport, wall_seconds: f64) -> Diagnostics {
+        let (momentum, angular_momentum, kinetic_energy) = diagnostics::momentum(&self.particles, self.mass);
+        Diagnostics {
+            step: self.step_count,
+            time: self.time,
+            dt,
+            fluid_particles: self.particles.fluid_count(),
+            removed_particles: self.removed,
+            momentum,
+            angular_momentum,
+            kinetic_energy,
+            potential_energy: diagnostics::potential_energy(&self.particles, self.mass, &self.potential_gravity()),
+            energy_budget: EnergyBudget::default(),
+            max_speed: diagnostics::max_speed(&self.particles, |kind| kind == Kind::Fluid).0,
+            surface_particles: (0..self.particles.len())
+                .filter(|&i| self.particles.kind[i] == Kind::Fluid && self.particles.free_surface[i])
+                .count(),
+            cg_iterations: report.iterations,
+            cg_residual: report.residual,
+            wall_seconds,
+        }
+    }
+
+    /// Runs until `time.end` (or `until`, if earlier), calling `each` after every step.
+    pub fn run_until(&mut self, until: f64, mut each: impl FnMut(&Self) -> Result<()>) -> Result<()> {
+        let end = until.min(self.scheme.time.end);
+        while self.time < end * (1.0 - 1e-12) {
+            self.step()?;
+            each(self)?;
+        }
+        Ok(())
+    }
+}
