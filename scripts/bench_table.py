@@ -27,7 +27,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 # Bytes per stored matrix entry (f64 value + u32 row index) and per unknown (x read, y written,
-# column start and the 12-byte column record) in the SpMV of crates/cmps-core/src/ppe/matrix.rs.
+# column start and the 12-byte column record) in the SpMV of crates/cmps-core/src/scheme/ppe/matrix.rs.
 SPMV_BYTES_PER_NONZERO = 8 + 4
 SPMV_BYTES_PER_ROW = 8 + 8 + 8 + 12
 # Neighbour list: each pair's index written (8 B); per particle, its position read in both

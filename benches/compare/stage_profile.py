@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Where a cmps run spends its time, stage by stage: samples the run with `perf record`
 (DWARF call graphs, all threads) and attributes each sample to the innermost stage of the time
-step (src/step.rs) found on its stack.
+step (src/scheme/step.rs) found on its stack.
 
     python benches/compare/stage_profile.py -- target/release/cmps run cases/dam_break_2d.toml -q --end 0.05
     RAYON_NUM_THREADS=1 python benches/compare/stage_profile.py -- ...

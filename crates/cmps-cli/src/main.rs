@@ -1,4 +1,4 @@
-//! The `cmps` command: run, check (and, with its issue, render) MPS/CMPS case files.
+//! The `cmps` command: run, check and render MPS/CMPS case files, and re-measure finished runs.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

@@ -10,7 +10,7 @@ use std::fmt::{self, Display};
 
 /// A case file built key by key: the smallest valid case (schema version, domain, spacing, end
 /// time, at least one fluid region), then whatever a fixture adds. Every key not set takes its
-/// documented default (`crates/cmps-core/src/case/schema.rs`).
+/// documented default (`crates/cmps-core/src/setup/case/schema.rs`).
 ///
 /// ```
 /// let text = cmps_test_support::CaseToml::new(&[0.0, 0.0], &[1.0, 1.0], 0.05, 0.1)

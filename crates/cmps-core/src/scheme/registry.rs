@@ -58,7 +58,7 @@ fn parse<P: DeserializeOwned>(parameters: &toml::Table, defaults: &toml::Table) 
     for key in defaults.keys() {
         if let Some(value) = parameters.get(key) {
             let single: toml::Table = [(key.clone(), value.clone())].into_iter().collect();
-            toml::Value::Table(single).try_into::<P>().map_err(|e| (key.clone(), e.to_string().trim_end().to_string()))?;
+            toml::Value::Table(single).try_into::<P>().map_err(|e| (key.clone(), e.to_string().lines().next().unwrap_or_default().to_string()))?;
             own.insert(key.clone(), value.clone());
         }
     }
@@ -175,5 +175,43 @@ pub fn fill_defaults(method: &mut Method) {
                 method.parameters.entry(key.clone()).or_insert_with(|| value.clone());
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Names are unique within a stage, and a key that two operators take has one default
+    /// (so the case as run does not depend on which of them filled it).
+    #[test]
+    fn names_are_unique_and_shared_keys_agree() {
+        for stage in stages(&Method::default()) {
+            let mut names: Vec<&str> = stage.operators.iter().map(|o| o.0).collect();
+            names.sort();
+            names.dedup();
+            assert_eq!(names.len(), stage.operators.len(), "{}: a name is registered twice", stage.key);
+        }
+        let every: Vec<(&str, toml::Table)> = stages(&Method::default()).into_iter().flat_map(|s| s.operators).map(|o| (o.0, o.1)).collect();
+        for (a, defaults_a) in &every {
+            for (b, defaults_b) in &every {
+                for (key, value) in defaults_a {
+                    if let Some(other) = defaults_b.get(key) {
+                        assert_eq!(value, other, "`{key}` defaults differently in `{a}` and `{b}`");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_default_method_has_no_problems_and_lists_its_parameters() {
+        let mut method = Method::default();
+        fill_defaults(&mut method);
+        assert!(problems(&method).is_empty(), "{:?}", problems(&method));
+        for key in ["source_relaxation", "collision_distance", "collision_restitution"] {
+            assert!(method.parameters.contains_key(key), "{key} missing from {:?}", method.parameters);
+        }
+        assert!(!method.parameters.contains_key("cmps_reference"), "the parameters of operators not chosen are not filled");
     }
 }

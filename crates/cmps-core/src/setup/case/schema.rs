@@ -1,7 +1,8 @@
 //! The case file schema: every key, its unit and its default, in one place.
 //!
 //! Vectors are TOML arrays whose length must equal `domain.dimension`. Enumerations are
-//! lower-case strings. Unknown keys are errors.
+//! lower-case strings. Unknown keys are errors ([`Method`]'s operator parameters are checked by
+//! the operators' registry, `crate::scheme::registry`).
 
 use serde::{Deserialize, Serialize};
 
@@ -410,14 +411,14 @@ pub struct Time {
     pub dt_max: f64,
     /// Smallest time step [s]: a run needing less has diverged and stops (exit 1). Default:
     /// the Courant step at the divergence speed bound, courant·l0/`divergence.max_speed`, or
-    /// 10⁻³·dt_max if that is smaller (`step::divergence_bounds`).
+    /// 10⁻³·dt_max if that is smaller (`scheme::divergence::DivergenceBounds`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dt_min: Option<f64>,
     /// Diffusion number in Δt ≤ D·l0²/ν. Default 0.125.
     #[serde(default = "default_diffusion_number")]
     pub diffusion_number: f64,
     /// Pressure Courant number C_p in Δt ≤ C_p·l0·√(ρ/P_s), P_s the largest stiffness pressure
-    /// of the pressure gradient (2p̂ᵢ for CMPS, pᵢ − p̂ᵢ for MPS; see `operators::stiffness`).
+    /// of the pressure gradient (2p̂ᵢ for CMPS, pᵢ − p̂ᵢ for MPS; see `scheme::operators::stiffness`).
     /// A step whose solve breaks it is taken again with a smaller Δt. Default 0.5; 0 disables.
     #[serde(default = "default_pressure_courant")]
     pub pressure_courant: f64,
@@ -483,10 +484,10 @@ fn default_max_iterations() -> usize {
 pub enum Preconditioner {
     /// z = D⁻¹r.
     Jacobi,
-    /// Incomplete Cholesky with zero fill (Saad 2003, §10.3; see `ppe::Ic0`): about 4× fewer
+    /// Incomplete Cholesky with zero fill (Saad 2003, §10.3; see `scheme::ppe::Ic0`): about 4× fewer
     /// CG iterations than Jacobi on the dam break, 2–3× less solve time.
     Ic0,
-    /// One V-cycle of aggregation multigrid (see `ppe::Amg`): 20 CG iterations per step
+    /// One V-cycle of aggregation multigrid (see `scheme::ppe::Amg`): 20 CG iterations per step
     /// against IC(0)'s 83 on the 2.25·10⁴-particle dam break, and parallel.
     #[default]
     Amg,
