@@ -2,7 +2,7 @@
 //! and celerity at two gauges against first-order theory, H0 and c = √(g(h0 + H0)).
 
 use cmps_core::setup::case::Case;
-use cmps_core::io::run::AnySimulation;
+use cmps_core::scheme::any::AnySimulation;
 
 /// Wave height at the gauges (6.7 h0 and 10 h0 from the paddle) within this fraction of H0, the
 /// accuracy this validation requires of the generated wave. Nearer the paddle the wave is still forming (+11 % at 5 h0); farther, MPS's

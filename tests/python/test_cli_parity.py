@@ -1,6 +1,6 @@
 """A Python-driven run gives the CLI's diagnostics and particle frames for the same case.
 
-Both drive cmps_core::io::run::AnySimulation through the same steps, so the numbers must agree to
+Both drive cmps_core::scheme::any::AnySimulation through the same steps, so the numbers must agree to
 round-off (in practice bitwise). Needs the `cmps` binary: $CMPS_BIN, else the release build in
 $CARGO_TARGET_DIR, /root/.cache/cmps-target or target/ (`cargo build --release -p cmps-cli`).
 """

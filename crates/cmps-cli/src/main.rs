@@ -8,7 +8,8 @@ use std::time::{Duration, Instant};
 use clap::{Parser, Subcommand};
 use cmps_core::setup::case::Case;
 use cmps_core::analysis::diagnostics::Diagnostics;
-use cmps_core::io::run::{AnySimulation, Run};
+use cmps_core::io::run::Run;
+use cmps_core::scheme::any::AnySimulation;
 use cmps_core::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -221,7 +222,7 @@ fn check(path: &Path, overrides: &[String]) -> Result<(), Failure> {
     let text = read(path)?;
     let source = Source { path, text: &text, overrides: &overrides };
     let case = source.case()?;
-    let particles = cmps_core::io::run::AnySimulation::new(&case).map_err(|e| source.error(e))?.particle_count();
+    let particles = AnySimulation::new(&case).map_err(|e| source.error(e))?.particle_count();
     say!(
         "{}: ok ({}D, {particles} particles, l0 = {} m, end = {} s)",
         path.display(),

@@ -6,15 +6,21 @@
 //! ```
 //!
 //! Writes `particles_2d.vtkhdf` (three frames of changing particle counts), `particles_3d.vtkhdf`
-//! (two frames) and `particles_single.vtkhdf` (one frame, which VTK treats as static data, not as
-//! a time series), each with a `.json` of the frames it holds, computed from the particles handed
-//! to the writer (not read back), so a wrong layout shows as a mismatch in VTK.
+//! (two frames), `particles_single.vtkhdf` (one frame, which VTK treats as static data, not as
+//! a time series) and `particles_extra.vtkhdf` (the 2D frames with an extra scalar and an extra
+//! vector array), each with a `.json` of the frames it holds, computed from the particles handed
+//! to the writer (not read back), so a wrong layout shows as a mismatch in VTK. The frames are
+//! those of the particle file's unit tests (`src/io/vtkhdf/sample.rs`, included here).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use cmps_core::io::{OutputError, OutputResult, ParticleFile};
+use cmps_core::io::{ExtraArray, OutputError, OutputResult, ParticleFile};
+use cmps_core::model::fields::{Column, Element, FIELDS, InFrames};
 use cmps_core::model::particles::{Kind, Particles, Vector};
+
+#[path = "../src/io/vtkhdf/sample.rs"]
+mod sample;
 
 fn main() -> ExitCode {
     let args: Vec<_> = std::env::args_os().skip(1).collect();
@@ -36,54 +42,34 @@ fn write_fixtures(dir: &Path) -> OutputResult<()> {
         path: dir.display().to_string(),
         source: e,
     })?;
-    let frames_2d = [
-        (0.0, particles::<2>(5, 0.0)),
-        (0.25, particles::<2>(3, 7.0)),
-        (0.5, particles::<2>(4, 11.0)),
-    ];
-    let frames_3d = [(0.0, particles::<3>(4, 1.0)), (0.1, particles::<3>(7, 3.0))];
-    write_fixture(&dir.join("particles_2d.vtkhdf"), &frames_2d)?;
-    write_fixture(&dir.join("particles_3d.vtkhdf"), &frames_3d)?;
-    write_fixture(&dir.join("particles_single.vtkhdf"), &frames_2d[1..2])
+    let frames_2d = sample::frames_2d();
+    let frames_3d = [(0.0, sample::particles::<3>(4, 1.0)), (0.1, sample::particles::<3>(7, 3.0))];
+    write_fixture(&dir.join("particles_2d.vtkhdf"), &frames_2d, false)?;
+    write_fixture(&dir.join("particles_3d.vtkhdf"), &frames_3d, false)?;
+    write_fixture(&dir.join("particles_single.vtkhdf"), &frames_2d[1..2], false)?;
+    write_fixture(&dir.join("particles_extra.vtkhdf"), &frames_2d, true)
 }
 
-/// `n` particles whose fields all differ and depend on `seed`, every kind and both surface flags.
-fn particles<const D: usize>(n: usize, seed: f64) -> Particles<D> {
-    let mut p = Particles::<D>::default();
-    for i in 0..n {
-        let x = i as f64 + seed;
-        let pos = Vector::<D>::from_fn(|d, _| x * 0.1 + d as f64 + 1.0 / 3.0);
-        let vel = Vector::<D>::from_fn(|d, _| -x * 0.01 - d as f64 * 1e-7);
-        p.push(pos, vel, [Kind::Fluid, Kind::Wall, Kind::Dummy][i % 3]);
-        p.pressure[i] = 1000.0 * x + 0.125;
-        p.number_density[i] = 6.5 - x * 1e-3;
-        p.free_surface[i] = i % 2 == 1;
-    }
-    p
-}
-
-/// Writes `frames` to `path` and their expected contents to `path` with a `.json` extension:
+/// Writes `frames` to `path` (with the sample extra arrays `corrective` and `shifting` if
+/// `with_extra`) and their expected contents to `path` with a `.json` extension:
 /// `{"frames": [{"time", "position", "velocity", "pressure", "number_density", "kind",
-/// "free_surface"}, ...]}`, vectors padded to three components as VTK reads them.
-fn write_fixture<const D: usize>(path: &Path, frames: &[(f64, Particles<D>)]) -> OutputResult<()> {
-    let mut file = ParticleFile::create(path)?;
+/// "free_surface", "extra": {NAME: values}}, ...]}`, one key per field of the field list,
+/// vectors padded to three components as VTK reads them.
+fn write_fixture<const D: usize>(path: &Path, frames: &[(f64, Particles<D>)], with_extra: bool) -> OutputResult<()> {
+    let declared = [ExtraArray::new("corrective", Element::Scalar), ExtraArray::new("shifting", Element::Vector)];
+    let mut file = ParticleFile::create(path, if with_extra { &declared } else { &[] })?;
     let mut json = Vec::new();
     for (t, p) in frames {
-        file.write_frame(*t, p)?;
-        let vec3 = |v: &[Vector<D>]| {
-            list(v.iter().map(|x| list((0..3).map(|d| num(if d < D { x[d] } else { 0.0 })))))
-        };
-        json.push(format!(
-            "{{\"time\": {}, \"position\": {}, \"velocity\": {}, \"pressure\": {}, \
-             \"number_density\": {}, \"kind\": {}, \"free_surface\": {}}}",
-            num(*t),
-            vec3(&p.position),
-            vec3(&p.velocity),
-            list(p.pressure.iter().map(|x| num(*x))),
-            list(p.number_density.iter().map(|x| num(*x))),
-            list(p.kind.iter().map(|k| k.code().to_string())),
-            list(p.free_surface.iter().map(|&f| u8::from(f).to_string())),
-        ));
+        let (scalars, vectors) = (sample::extra_scalars(p), sample::extra_vectors(p));
+        let extra = [("corrective", Column::Scalar(&scalars)), ("shifting", Column::Vector(&vectors))];
+        let extra: &[(&str, Column<'_, D>)] = if with_extra { &extra } else { &[] };
+        file.write_frame(*t, p, extra)?;
+        let written = FIELDS.iter().zip(p.columns()).filter(|(f, _)| f.frames != InFrames::Omitted);
+        let mut entries = vec![format!("\"time\": {}", num(*t))];
+        entries.extend(written.map(|(f, column)| format!("\"{}\": {}", f.name, json_values(column))));
+        let extra = extra.iter().map(|(name, column)| format!("\"{name}\": {}", json_values(*column)));
+        entries.push(format!("\"extra\": {{{}}}", extra.collect::<Vec<_>>().join(", ")));
+        json.push(format!("{{{}}}", entries.join(", ")));
     }
     drop(file);
     let json_path = path.with_extension("json");
@@ -92,6 +78,16 @@ fn write_fixture<const D: usize>(path: &Path, frames: &[(f64, Particles<D>)]) ->
         path: json_path.display().to_string(),
         source: e,
     })
+}
+
+/// A column as a JSON list: vectors as lists of three numbers, kinds as their codes, flags 0 or 1.
+fn json_values<const D: usize>(column: Column<'_, D>) -> String {
+    match column {
+        Column::Vector(v) => list(v.iter().map(|x: &Vector<D>| list((0..3).map(|d| num(if d < D { x[d] } else { 0.0 }))))),
+        Column::Scalar(v) => list(v.iter().map(|x| num(*x))),
+        Column::Code(v) => list(v.iter().map(|k: &Kind| k.code().to_string())),
+        Column::Flag(v) => list(v.iter().map(|&f| u8::from(f).to_string())),
+    }
 }
 
 /// A finite `f64` as a JSON number that parses back to the same value.

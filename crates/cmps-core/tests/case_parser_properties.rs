@@ -4,7 +4,7 @@
 //! simulation. Every outcome must be a value or an error.
 
 use cmps_core::setup::case::Case;
-use cmps_core::io::run::AnySimulation;
+use cmps_core::scheme::any::AnySimulation;
 use proptest::prelude::*;
 use proptest::sample::Index;
 use toml::Value;

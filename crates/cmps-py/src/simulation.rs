@@ -1,12 +1,13 @@
-//! `cmps.Simulation` (`cmps_core::io::run::AnySimulation` with an optional open particle file) and
+//! `cmps.Simulation` (`cmps_core::scheme::any::AnySimulation` with an optional open particle file) and
 //! `cmps.StepReport` (one `diagnostics.csv` row, `cmps_core::analysis::diagnostics::Diagnostics`).
 
 use std::path::{Path, PathBuf};
 
 use cmps_core::analysis::diagnostics::Diagnostics;
 use cmps_core::io::ParticleFile;
-use cmps_core::io::run::AnySimulation;
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
+use cmps_core::model::fields::{FIELDS, Values};
+use cmps_core::scheme::any::AnySimulation;
+use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyTuple};
@@ -115,7 +116,7 @@ impl PySimulation {
         if self.frames.as_ref().is_none_or(|(open, _)| *open != path) {
             // Close the previous file first: it may be the one being replaced.
             self.frames = None;
-            let open = || if append && path.exists() { ParticleFile::open_append(&path) } else { ParticleFile::create(&path) };
+            let open = || if append && path.exists() { ParticleFile::open_append(&path) } else { ParticleFile::create(&path, &[]) };
             let file = guarded(open)?.map_err(|e| to_py_err(py, e.into()))?;
             self.frames = Some((path.clone(), file));
         }
@@ -175,16 +176,16 @@ impl PySimulation {
 
     /// Positions [m], float64 array of shape (N, D) (a copy).
     #[getter]
-    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        self.vectors(py, self.simulation.positions())
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "positions")
     }
 
     /// Velocities [m/s], float64 array of shape (N, D) (a copy). Setting it replaces the fluid
     /// velocities before the next step: the new array must have shape (N, D), finite values,
     /// and the current velocities of wall and dummy particles; CaseError otherwise.
     #[getter]
-    fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        self.vectors(py, self.simulation.velocities())
+    fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "velocities")
     }
 
     #[setter]
@@ -202,27 +203,27 @@ impl PySimulation {
 
     /// Pressure [Pa] of the last solve, float64 array of shape (N,).
     #[getter]
-    fn pressure<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, self.simulation.pressure())
+    fn pressure<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "pressure")
     }
 
     /// Particle number density (at the last evaluation), float64 array of shape (N,).
     #[getter]
-    fn number_density<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, self.simulation.number_density())
+    fn number_density<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "number_density")
     }
 
     /// Particle kinds, uint8 array of shape (N,): KIND_FLUID, KIND_WALL or KIND_DUMMY.
     #[getter]
-    fn kind<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
-        PyArray1::from_vec(py, self.simulation.kind_codes())
+    fn kind<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "kind")
     }
 
     /// Whether each particle was on the free surface (p = 0) in the last solve, bool array of
     /// shape (N,).
     #[getter]
-    fn free_surface<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        PyArray1::from_slice(py, self.simulation.free_surface())
+    fn free_surface<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        self.field(py, "free_surface")
     }
 
     fn __repr__(&self) -> String {
@@ -242,9 +243,22 @@ impl PySimulation {
         StepReport { row: self.simulation.diagnostics().clone(), dimension: self.simulation.dimension() }
     }
 
-    /// A flat row-major N × D array as an (N, D) NumPy array.
-    fn vectors<'py>(&self, py: Python<'py>, flat: Vec<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        PyArray1::from_vec(py, flat).reshape([self.simulation.particle_count(), self.simulation.dimension()])
+    /// A copy of the particle field whose accessor is `python`
+    /// ([`Field::python`](cmps_core::model::fields::Field::python)), as NumPy gets it: a vector
+    /// as an (N, D) float64 array, a scalar as (N,) float64, kinds as (N,) uint8 codes, flags as
+    /// (N,) bool.
+    fn field<'py>(&self, py: Python<'py>, python: &str) -> PyResult<Bound<'py, PyAny>> {
+        let values = FIELDS.iter().find(|f| f.python == python).and_then(|f| self.simulation.field(f.name));
+        let Some(values) = values else {
+            return Err(CmpsError::new_err(format!("internal error in cmps (please report it): no particle field {python}")));
+        };
+        let shape = [self.simulation.particle_count(), self.simulation.dimension()];
+        Ok(match values {
+            Values::Vector(flat) => PyArray1::from_vec(py, flat).reshape(shape)?.into_any(),
+            Values::Scalar(v) => PyArray1::from_vec(py, v).into_any(),
+            Values::Code(v) => PyArray1::from_vec(py, v).into_any(),
+            Values::Flag(v) => PyArray1::from_vec(py, v).into_any(),
+        })
     }
 }
 

@@ -1,5 +1,7 @@
 //! Colours: the viridis map for scalar fields and the fixed colours of the particle kinds.
 
+use cmps_core::model::particles::Kind;
+
 /// An sRGB colour, 8 bits per channel.
 pub type Rgb = [u8; 3];
 
@@ -16,13 +18,12 @@ pub const DUMMY: Rgb = [200, 200, 200];
 /// A fluid particle whose value is NaN or infinite (never expected in a written frame).
 pub const NOT_FINITE: Rgb = [255, 0, 255];
 
-/// The fixed colour of a particle kind ([`cmps_core::model::particles::Kind::code`]: 0 fluid, 1 wall,
-/// 2 dummy; an unknown code is drawn as wall).
-pub fn kind_colour(code: u8) -> Rgb {
-    match code {
-        0 => FLUID,
-        2 => DUMMY,
-        _ => WALL,
+/// The fixed colour of a particle kind.
+pub fn kind_colour(kind: Kind) -> Rgb {
+    match kind {
+        Kind::Fluid => FLUID,
+        Kind::Wall => WALL,
+        Kind::Dummy => DUMMY,
     }
 }
 

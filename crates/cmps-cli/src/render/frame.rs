@@ -3,8 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use cmps_core::Error;
-use cmps_core::setup::case::Case;
 use cmps_core::io::{read_frame, read_times};
+use cmps_core::model::particles::Kind;
+use cmps_core::setup::case::Case;
 
 /// What the particles are coloured by.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -52,7 +53,7 @@ pub struct Frame {
     pub index: usize,
     pub time: f64,
     pub position: Vec<[f64; 2]>,
-    pub kind: Vec<u8>,
+    pub kind: Vec<Kind>,
     /// The quantity being drawn, per particle (0 for [`Quantity::Kind`]).
     pub value: Vec<f64>,
 }
@@ -140,11 +141,16 @@ impl RunDir {
             Quantity::Speed => data.velocity.iter().map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()).collect(),
             Quantity::Kind => vec![0.0; data.len()],
         };
+        let mut kind = Vec::with_capacity(data.kind.len());
+        for (i, &code) in data.kind.iter().enumerate() {
+            let known = Kind::from_code(code);
+            kind.push(known.ok_or_else(|| bad_input(&self.particles, format!("frame {index}: particle {i} has an unknown kind {code}")))?);
+        }
         Ok(Frame {
             index,
             time: data.time,
             position: data.position.iter().map(|p| [p[0], p[1]]).collect(),
-            kind: data.kind,
+            kind,
             value,
         })
     }
@@ -166,7 +172,7 @@ impl Frame {
 
     /// Smallest and largest finite value over the fluid particles.
     pub fn fluid_range(&self) -> Option<(f64, f64)> {
-        let values = self.kind.iter().zip(&self.value).filter(|(k, v)| **k == 0 && v.is_finite());
+        let values = self.kind.iter().zip(&self.value).filter(|(k, v)| **k == Kind::Fluid && v.is_finite());
         values.fold(None, |range, (_, &v)| match range {
             None => Some((v, v)),
             Some((lo, hi)) => Some((f64::min(lo, v), f64::max(hi, v))),

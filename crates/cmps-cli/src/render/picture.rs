@@ -2,6 +2,7 @@
 //! with a caption, and one colour bar (or, for kinds, a legend) on the right.
 
 use cmps_core::Error;
+use cmps_core::model::particles::Kind;
 
 use super::canvas::{Canvas, Rect, Typeface};
 use super::colour::{self, Rgb};
@@ -108,10 +109,10 @@ fn draw_particles(canvas: &mut Canvas, picture: &Picture, panel: &Panel, plot: R
     let (sx, sy) = (plot.width() as f64 / (xmax - xmin), plot.height() as f64 / (ymax - ymin));
     let radius = (0.5 * panel.l0 * sx).max(MIN_RADIUS);
     let frame = &panel.frame;
-    let layer = |kind: u8| match kind {
-        2 => 0,
-        0 => 2,
-        _ => 1,
+    let layer = |kind: Kind| match kind {
+        Kind::Dummy => 0,
+        Kind::Wall => 1,
+        Kind::Fluid => 2,
     };
     for pass in 0..3 {
         for i in (0..frame.position.len()).filter(|&i| layer(frame.kind[i]) == pass) {
@@ -123,8 +124,8 @@ fn draw_particles(canvas: &mut Canvas, picture: &Picture, panel: &Panel, plot: R
     }
 }
 
-fn particle_colour(picture: &Picture, kind: u8, value: f64) -> Rgb {
-    if picture.quantity == Quantity::Kind || kind != 0 {
+fn particle_colour(picture: &Picture, kind: Kind, value: f64) -> Rgb {
+    if picture.quantity == Quantity::Kind || kind != Kind::Fluid {
         return colour::kind_colour(kind);
     }
     if !value.is_finite() {
@@ -145,7 +146,7 @@ struct ColourScale {
     labels: Vec<(f64, String)>,
 }
 
-const KINDS: [(u8, &str); 3] = [(0, "fluid"), (1, "wall"), (2, "dummy")];
+const KINDS: [(Kind, &str); 3] = [(Kind::Fluid, "fluid"), (Kind::Wall, "wall"), (Kind::Dummy, "dummy")];
 
 impl ColourScale {
     fn new(picture: &Picture, face: &Typeface, f: f64) -> Self {
@@ -175,10 +176,10 @@ impl ColourScale {
         let caption_baseline = (bar.y0 - px(0.45)) as f64;
         face.draw(canvas, picture.quantity.caption(), bar.x0 as f64, caption_baseline, f, colour::BLACK);
         if picture.quantity == Quantity::Kind {
-            for (k, (code, name)) in KINDS.iter().enumerate() {
+            for (k, (kind, name)) in KINDS.iter().enumerate() {
                 let y = bar.y0 + px(0.3) + k as i64 * px(1.6);
                 let swatch = Rect::new(bar.x0, y, px(1.0), px(1.0));
-                canvas.fill_rect(swatch, colour::kind_colour(*code));
+                canvas.fill_rect(swatch, colour::kind_colour(*kind));
                 canvas.outline_rect(swatch, colour::FRAME);
                 let baseline = (y as f64 + 0.5 * px(1.0) as f64 + 0.5 * face.cap_height(f)).round();
                 face.draw(canvas, name, (bar.x0 + px(1.5)) as f64, baseline, f, colour::BLACK);

@@ -5,7 +5,8 @@
 //! is the warm start of the next solve), the clock, the step count, the removed count, the time
 //! of the next frame and the last diagnostics. The scratch arrays and the solver's storage are
 //! rebuilt by every step. A field added to [`Simulation`] that carries state from one step to
-//! the next must be added here (the resume tests of `cmps-cli` compare bits and would fail).
+//! the next must be added here (the resume tests of `cmps-cli` compare bits and would fail); a
+//! particle field that does is marked `checkpoint: true` in the field list.
 //!
 //! Layout, version 3, every number little-endian:
 //!
@@ -22,6 +23,13 @@
 //! u64 FNV-1a hash of every byte before it
 //! ```
 //!
+//! The particle arrays are the fields of the field list ([`crate::model::fields::FIELDS`]) that
+//! the checkpoint keeps, in its order, each stored by its element: a vector as N·D f64, a scalar
+//! as N f64, a kind as N u8 codes, a flag as N u8 0 or 1. A field the checkpoint keeps that is
+//! added to the list (or removed from it) changes this layout: bump [`VERSION`], and keep reading
+//! version 3 with the six fields above (the test `the_fields_kept_are_those_of_version_3` fails
+//! until then).
+//!
 //! Written by hand rather than with serde and bincode/postcard: a dozen scalars and six arrays,
 //! streamed straight from the particle arrays (no copy of the state), f64 kept as their exact
 //! bits, no new dependency and no serde derives on nalgebra types, and the layout documented in
@@ -35,7 +43,8 @@ use std::path::{Path, PathBuf};
 use crate::setup::case::Case;
 use crate::analysis::diagnostics::{Diagnostics, EnergyBudget};
 use crate::error::{Error, Result};
-use crate::model::particles::{Kind, Particles, Vector};
+use crate::model::fields::{Column, Element, FIELDS, Values};
+use crate::model::particles::{Kind, Particles};
 use crate::scheme::step::Simulation;
 
 /// The checkpoint's name in the output directory.
@@ -61,15 +70,16 @@ pub struct Checkpoint {
     /// P_s of the last step [Pa] (`crate::scheme::operators::stiffness`).
     pub stiffness_pressure: f64,
     pub diagnostics: Diagnostics,
-    /// N × D, row-major.
-    pub position: Vec<f64>,
-    /// N × D, row-major.
-    pub velocity: Vec<f64>,
-    pub pressure: Vec<f64>,
-    pub number_density: Vec<f64>,
-    /// [`Kind::code`] of each particle.
-    pub kind: Vec<u8>,
-    pub free_surface: Vec<bool>,
+    /// Number of particles.
+    pub particle_count: usize,
+    /// The values of every field the checkpoint keeps ([`kept`]), in the order of
+    /// [`FIELDS`].
+    pub particles: Vec<Values>,
+}
+
+/// The fields a checkpoint keeps, in the order it stores them.
+pub fn kept() -> impl Iterator<Item = &'static crate::model::fields::Field> {
+    FIELDS.iter().filter(|f| f.checkpoint)
 }
 
 /// The temporary file a checkpoint is written to before it is renamed over `path`.
@@ -134,14 +144,14 @@ fn encode<const D: usize>(w: &mut impl Write, s: &Simulation<D>, next_frame: f64
     put_f64(w, d.cg_residual)?;
     put_f64(w, d.wall_seconds)?;
     put_u64(w, p.len() as u64)?;
-    for field in [&p.position, &p.velocity] {
-        field.iter().flat_map(|x| x.iter()).try_for_each(|x| put_f64(w, *x))?;
+    for (_, column) in FIELDS.iter().zip(p.columns()).filter(|(field, _)| field.checkpoint) {
+        match column {
+            Column::Vector(v) => v.iter().flat_map(|x| x.iter()).try_for_each(|x| put_f64(w, *x))?,
+            Column::Scalar(v) => v.iter().try_for_each(|x| put_f64(w, *x))?,
+            Column::Code(v) => w.write_all(&v.iter().map(|k| k.code()).collect::<Vec<u8>>())?,
+            Column::Flag(v) => w.write_all(&v.iter().map(|&f| u8::from(f)).collect::<Vec<u8>>())?,
+        }
     }
-    for field in [&p.pressure, &p.number_density] {
-        field.iter().try_for_each(|x| put_f64(w, *x))?;
-    }
-    w.write_all(&p.kind.iter().map(|k| k.code()).collect::<Vec<u8>>())?;
-    w.write_all(&p.free_surface.iter().map(|&f| u8::from(f)).collect::<Vec<u8>>())?;
     Ok(())
 }
 
@@ -237,8 +247,16 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
     diagnostics.cg_iterations = r.usize()?;
     diagnostics.cg_residual = r.f64()?;
     diagnostics.wall_seconds = r.f64()?;
-    // Each particle takes 2D + 2 f64 and 2 bytes.
-    let n = r.len((2 * dimension + 2) * 8 + 2)?;
+    let n = r.len(kept().map(|f| f.element.checkpoint_bytes(dimension)).sum())?;
+    let mut particles = Vec::new();
+    for field in kept() {
+        particles.push(match field.element {
+            Element::Vector => Values::Vector(r.f64s(n * dimension)?),
+            Element::Scalar => Values::Scalar(r.f64s(n)?),
+            Element::Code => Values::Code(r.take(n)?.to_vec()),
+            Element::Flag => Values::Flag(r.take(n)?.iter().map(|&b| b != 0).collect()),
+        });
+    }
     let checkpoint = Checkpoint {
         dimension,
         case_toml,
@@ -248,12 +266,8 @@ pub fn decode(bytes: &[u8]) -> std::result::Result<Checkpoint, String> {
         next_frame,
         stiffness_pressure,
         diagnostics,
-        position: r.f64s(n * dimension)?,
-        velocity: r.f64s(n * dimension)?,
-        pressure: r.f64s(n)?,
-        number_density: r.f64s(n)?,
-        kind: r.take(n)?.to_vec(),
-        free_surface: r.take(n)?.iter().map(|&b| b != 0).collect(),
+        particle_count: n,
+        particles,
     };
     if r.at != body.len() {
         return Err(format!("{} unexpected bytes after the particles", body.len() - r.at));
@@ -332,31 +346,14 @@ impl Checkpoint {
         if self.dimension != D {
             return Err(bad(path, format!("it holds a {}D state, the case is {D}D", self.dimension)));
         }
-        let n = self.pressure.len();
-        let mut kind = Vec::with_capacity(n);
-        for (i, &code) in self.kind.iter().enumerate() {
-            kind.push(match code {
-                0 => Kind::Fluid,
-                1 => Kind::Wall,
-                2 => Kind::Dummy,
-                other => return Err(bad(path, format!("particle {i} has an unknown kind {other}"))),
-            });
-        }
+        let particles = saved_particles::<D>(self.particle_count, self.particles, path)?;
         // Boundary particles come first and are never removed: the case's must be the saved ones.
-        let built = &simulation.particles.kind;
+        let (built, kind) = (&simulation.particles.kind, &particles.kind);
         let boundary = built.iter().take_while(|k| **k != Kind::Fluid).count();
         if kind.len() < boundary || kind[..boundary] != built[..boundary] || kind.get(boundary).is_some_and(|k| *k != Kind::Fluid) {
             return Err(bad(path, format!("its walls do not match the case's ({boundary} wall and dummy particles)")));
         }
-        let vectors = |flat: &[f64]| flat.chunks_exact(D).map(Vector::<D>::from_column_slice).collect::<Vec<_>>();
-        simulation.particles = Particles {
-            position: vectors(&self.position),
-            velocity: vectors(&self.velocity),
-            pressure: self.pressure,
-            number_density: self.number_density,
-            kind,
-            free_surface: self.free_surface,
-        };
+        simulation.particles = particles;
         simulation.time = self.time;
         simulation.step_count = self.step_count;
         simulation.removed = usize::try_from(self.removed).map_err(|_| bad(path, "removed count too large"))?;
@@ -364,6 +361,26 @@ impl Checkpoint {
         simulation.stiffness_pressure = self.stiffness_pressure;
         Ok(())
     }
+}
+
+/// The particles of a checkpoint of dimension `D`: `n` of them, `saved` the values of the fields
+/// it keeps. A field it does not keep starts at rest, as a new particle's does (the next step
+/// rebuilds it).
+fn saved_particles<const D: usize>(n: usize, saved: Vec<Values>, path: &Path) -> Result<Particles<D>> {
+    let mut particles = Particles::<D>::default();
+    let mut saved = saved.into_iter();
+    for (field, column) in FIELDS.iter().zip(particles.columns_mut()) {
+        if !field.checkpoint {
+            column.resize_at_rest(n);
+            continue;
+        }
+        let values = saved.next().ok_or_else(|| bad(path, format!("no values for the field {}", field.name)))?;
+        column.set(values).map_err(|message| bad(path, format!("{}: {message}", field.name)))?;
+    }
+    if let Some((field, column)) = FIELDS.iter().zip(particles.columns()).find(|(_, c)| c.len() != n) {
+        return Err(bad(path, format!("{}: {} values for {n} particles", field.name, column.len())));
+    }
+    Ok(particles)
 }
 
 #[cfg(test)]
@@ -429,6 +446,34 @@ mod tests {
         assert!(decode(&other_version).unwrap_err().contains("version 9"));
         let missing = read(&crate::io::test_path("none.bin")).unwrap_err();
         assert!(missing.is_input_error() && missing.to_string().contains("cannot read"), "{missing}");
+        std::fs::remove_file(&path).ok();
+    }
+
+    #[test]
+    fn the_fields_kept_are_those_of_version_3() {
+        let kept: Vec<_> = kept().map(|f| (f.name, f.element)).collect();
+        let version_3 = [
+            ("position", Element::Vector),
+            ("velocity", Element::Vector),
+            ("pressure", Element::Scalar),
+            ("number_density", Element::Scalar),
+            ("kind", Element::Code),
+            ("free_surface", Element::Flag),
+        ];
+        assert_eq!(VERSION, 3);
+        assert_eq!(kept, version_3, "the field list changed the checkpoint: bump VERSION and keep reading version 3");
+    }
+
+    #[test]
+    fn an_unknown_kind_is_refused_with_the_particle() {
+        let path = crate::io::test_path("checkpoint.bin");
+        write(&path, &simulation(), 0.0).unwrap();
+        let mut checkpoint = read(&path).unwrap();
+        let kinds = kept().position(|f| f.name == "kind").unwrap();
+        let Values::Code(codes) = &mut checkpoint.particles[kinds] else { panic!("kinds are codes") };
+        codes[3] = 9;
+        let err = checkpoint.restore(&mut simulation(), &path).unwrap_err().to_string();
+        assert!(err.contains("particle 3 has an unknown kind 9") && err.contains("checkpoint.bin"), "{err}");
         std::fs::remove_file(&path).ok();
     }
 

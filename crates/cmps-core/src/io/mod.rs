@@ -7,7 +7,7 @@ pub mod run;
 pub mod vtkhdf;
 
 pub use self::csv::{DiagnosticsCsv, read_csv};
-pub use self::vtkhdf::{FrameData, ParticleFile, read_frame, read_times};
+pub use self::vtkhdf::{ExtraArray, ExtraData, FrameColumn, FrameData, ParticleFile, read_frame, read_times};
 
 /// Result of an output operation.
 pub type OutputResult<T> = std::result::Result<T, OutputError>;

@@ -1,164 +1,20 @@
-//! A run with its outputs: a simulation of either dimension (erased here, once, for the CLI and
-//! Python), the particle frames (`particles.vtkhdf`), the per-step `diagnostics.csv` and the case
-//! as run (`case.toml`).
+//! A run with its outputs: a simulation of either dimension ([`AnySimulation`]), the particle
+//! frames (`particles.vtkhdf`), the per-step `diagnostics.csv` and the case as run (`case.toml`).
 
 use std::path::{Path, PathBuf};
 
 use crate::analysis::breaking::{BreakingRow, BreakingTracker};
 use crate::setup::case::Case;
-use crate::io::checkpoint::{self, Checkpoint};
+use crate::io::checkpoint;
 use crate::analysis::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
 use crate::io::{DiagnosticsCsv, ParticleFile};
 use crate::model::particles::{Kind, Particles, Vector};
-use crate::scheme::step::Simulation;
+use crate::scheme::any::AnySimulation;
 
 /// Frames are written at the first step at or past each multiple of `output.interval`; this
 /// slack (relative to the interval) absorbs round-off in the accumulated time.
 const FRAME_TIME_SLACK: f64 = 1e-9;
-
-/// A simulation in 2D or 3D.
-pub enum AnySimulation {
-    D2(Simulation<2>),
-    D3(Simulation<3>),
-}
-
-macro_rules! each_dimension {
-    ($value:expr, $s:ident => $body:expr) => {
-        match $value {
-            AnySimulation::D2($s) => $body,
-            AnySimulation::D3($s) => $body,
-        }
-    };
-}
-
-impl AnySimulation {
-    /// Builds the simulation of a case in the case's dimension.
-    pub fn new(case: &Case) -> Result<Self> {
-        case.check()?;
-        match case.domain.dimension {
-            2 => every_region_fills::<2>(case)?,
-            3 => every_region_fills::<3>(case)?,
-            _ => {}
-        }
-        match case.domain.dimension {
-            2 => Ok(Self::D2(Simulation::new(case)?)),
-            3 => Ok(Self::D3(Simulation::new(case)?)),
-            d => Err(Error::case("domain.dimension", format!("must be 2 or 3, got {d}"))),
-        }
-    }
-
-    pub fn dimension(&self) -> usize {
-        match self {
-            Self::D2(_) => 2,
-            Self::D3(_) => 3,
-        }
-    }
-
-    pub fn step(&mut self) -> Result<Diagnostics> {
-        each_dimension!(self, s => s.step().cloned())
-    }
-
-    pub fn time(&self) -> f64 {
-        each_dimension!(self, s => s.time())
-    }
-
-    pub fn step_count(&self) -> u64 {
-        each_dimension!(self, s => s.step_count())
-    }
-
-    pub fn diagnostics(&self) -> &Diagnostics {
-        each_dimension!(self, s => s.diagnostics())
-    }
-
-    pub fn case(&self) -> &Case {
-        each_dimension!(self, s => s.case())
-    }
-
-    pub fn particle_count(&self) -> usize {
-        each_dimension!(self, s => s.particles.len())
-    }
-
-    /// Positions as a flat row-major N × D array.
-    pub fn positions(&self) -> Vec<f64> {
-        each_dimension!(self, s => s.particles.position.iter().flat_map(|x| x.iter().copied()).collect())
-    }
-
-    /// Velocities as a flat row-major N × D array.
-    pub fn velocities(&self) -> Vec<f64> {
-        each_dimension!(self, s => s.particles.velocity.iter().flat_map(|x| x.iter().copied()).collect())
-    }
-
-    pub fn pressure(&self) -> &[f64] {
-        each_dimension!(self, s => &s.particles.pressure)
-    }
-
-    pub fn number_density(&self) -> &[f64] {
-        each_dimension!(self, s => &s.particles.number_density)
-    }
-
-    /// Particle kinds as their codes ([`crate::model::particles::Kind::code`]).
-    pub fn kind_codes(&self) -> Vec<u8> {
-        each_dimension!(self, s => s.particles.kind.iter().map(|k| k.code()).collect())
-    }
-
-    pub fn free_surface(&self) -> &[bool] {
-        each_dimension!(self, s => &s.particles.free_surface)
-    }
-
-    /// Replaces every velocity from a flat row-major N × D array. Only fluid velocities are
-    /// free: wall and dummy particles must keep theirs.
-    pub fn set_velocities(&mut self, flat: &[f64]) -> Result<()> {
-        let d = self.dimension();
-        each_dimension!(self, s => {
-            let p = &mut s.particles;
-            if flat.len() != p.len() * d {
-                return Err(Error::case("velocities", format!("expected {} × {d} values, got {}", p.len(), flat.len())));
-            }
-            if let Some(bad) = flat.iter().position(|v| !v.is_finite()) {
-                return Err(Error::case("velocities", format!("value of particle {} is not finite", bad / d)));
-            }
-            for (i, u) in p.velocity.iter_mut().enumerate() {
-                let new = &flat[i * d..(i + 1) * d];
-                if p.kind[i] != crate::model::particles::Kind::Fluid && u.iter().zip(new).any(|(a, b)| a != b) {
-                    return Err(Error::case("velocities", format!("particle {i} is a {:?} particle: its velocity is the wall's", p.kind[i])));
-                }
-            }
-            for (i, u) in p.velocity.iter_mut().enumerate() {
-                u.copy_from_slice(&flat[i * d..(i + 1) * d]);
-            }
-            Ok(())
-        })
-    }
-
-    /// Free-surface heights at the case's gauges ([`crate::analysis::diagnostics::surface_height`]).
-    pub fn gauge_heights(&self) -> Vec<f64> {
-        let case = self.case();
-        let l0 = case.particles.spacing;
-        each_dimension!(self, s => surface_heights(&s.particles, &case.output.gauges, l0).collect())
-    }
-
-    /// Writes the whole state, with the time of the next frame, to `path` ([`checkpoint::write`]).
-    pub fn write_checkpoint(&self, path: &Path, next_frame: f64) -> Result<()> {
-        each_dimension!(self, s => checkpoint::write(path, s, next_frame))
-    }
-
-    /// Replaces the state with a checkpoint's (read from `path`, for messages).
-    pub fn restore(&mut self, checkpoint: Checkpoint, path: &Path) -> Result<()> {
-        each_dimension!(self, s => checkpoint.restore(s, path))
-    }
-
-    /// Appends the current state as one frame.
-    pub fn write_frame(&self, file: &mut ParticleFile) -> Result<()> {
-        each_dimension!(self, s => file.write_frame(s.time(), &s.particles).map_err(Error::from))
-    }
-
-    /// Whether the clock has reached `until` (capped at `time.end`), with the round-off slack of
-    /// [`Simulation::run_until`]: the stopping test of a driver that steps by hand (Python).
-    pub fn reached(&self, until: f64) -> bool {
-        self.time() >= until.min(self.case().time.end) * (1.0 - 1e-12)
-    }
-}
 
 /// A simulation writing its outputs into a directory.
 pub struct Run {
@@ -188,7 +44,7 @@ impl Run {
         }
         let case_path = dir.join("case.toml");
         std::fs::write(&case_path, case.to_toml()).map_err(|source| Error::Io { path: case_path.display().to_string(), source })?;
-        let mut frames = ParticleFile::create(&dir.join("particles.vtkhdf"))?;
+        let mut frames = ParticleFile::create(&dir.join("particles.vtkhdf"), &[])?;
         let columns = Diagnostics::columns(simulation.dimension());
         let mut diagnostics = DiagnosticsCsv::create(&dir.join("diagnostics.csv"), &columns, &Diagnostics::INTEGER_COLUMNS)?;
         let mut gauges = None;
@@ -355,12 +211,10 @@ fn for_each_frame(frames: &Path, time: f64, mut each: impl FnMut(f64, &Particles
     for (index, t) in crate::io::read_times(frames)?.into_iter().enumerate().filter(|(_, t)| *t <= time) {
         let frame = crate::io::read_frame(frames, index)?;
         let mut particles = Particles::<2>::default();
-        for (x, code) in frame.position.iter().zip(&frame.kind) {
-            let kind = match code {
-                0 => Kind::Fluid,
-                1 => Kind::Wall,
-                _ => Kind::Dummy,
-            };
+        for (i, (x, &code)) in frame.position.iter().zip(&frame.kind).enumerate() {
+            let kind = Kind::from_code(code).ok_or_else(|| {
+                Error::from(crate::io::OutputError::invalid(frames, format!("frame {index}: particle {i} has an unknown kind {code}")))
+            })?;
             particles.push(Vector::<2>::new(x[0], x[1]), Vector::<2>::zeros(), kind);
         }
         each(t, &particles)?;
@@ -455,7 +309,7 @@ fn create_breaking_csv(path: &Path) -> Result<DiagnosticsCsv> {
 
 /// Every region of a case with several must give fluid particles of its own (a region wholly
 /// behind walls is a mistake even when another one fills). Each is built alone with the walls.
-fn every_region_fills<const D: usize>(case: &Case) -> Result<()> {
+pub(crate) fn every_region_fills<const D: usize>(case: &Case) -> Result<()> {
     if case.fluid.region.len() < 2 {
         return Ok(()); // Simulation::new reports a lone region that holds nothing.
     }
@@ -486,7 +340,7 @@ fn gauge_columns(positions: &[f64]) -> Vec<String> {
 }
 
 /// The free surface at each gauge position ([`crate::analysis::diagnostics::surface_height`]).
-fn surface_heights<'a, const D: usize>(particles: &'a Particles<D>, positions: &'a [f64], l0: f64) -> impl Iterator<Item = f64> + 'a {
+pub(crate) fn surface_heights<'a, const D: usize>(particles: &'a Particles<D>, positions: &'a [f64], l0: f64) -> impl Iterator<Item = f64> + 'a {
     positions.iter().map(move |&x| crate::analysis::diagnostics::surface_height(particles, x, l0))
 }
 

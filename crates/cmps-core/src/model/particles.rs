@@ -1,6 +1,9 @@
-//! Particle state as a struct of arrays: one `Vec` per field, indexed by particle.
+//! Particle state as a struct of arrays: one `Vec` per field of the field list
+//! ([`super::fields`]), indexed by particle.
 
 use nalgebra::SVector;
+
+use super::fields::{Column, ColumnMut, FIELDS, particle_fields};
 
 /// A point or vector in `D` dimensions.
 pub type Vector<const D: usize> = SVector<f64, D>;
@@ -18,25 +21,46 @@ pub enum Kind {
 }
 
 impl Kind {
+    /// Every kind, in the order of their codes.
+    pub const ALL: [Kind; 3] = [Kind::Fluid, Kind::Wall, Kind::Dummy];
+
     /// The value written to files and exposed to Python.
     pub fn code(self) -> u8 {
         self as u8
     }
+
+    /// The kind of a code read from a file, `None` for a code no kind has (a damaged or foreign
+    /// file: the reader says which).
+    pub fn from_code(code: u8) -> Option<Kind> {
+        Kind::ALL.into_iter().find(|k| k.code() == code)
+    }
 }
 
-/// The state of every particle. All vectors have the same length.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Particles<const D: usize> {
-    pub position: Vec<Vector<D>>,
-    pub velocity: Vec<Vector<D>>,
-    /// Pressure [Pa] from the last pressure solve.
-    pub pressure: Vec<f64>,
-    /// Particle number density n (eq 3's n, at the last evaluation).
-    pub number_density: Vec<f64>,
-    pub kind: Vec<Kind>,
-    /// Whether the particle was on the free surface (Dirichlet p = 0) in the last solve.
-    pub free_surface: Vec<bool>,
+/// Expands the field list into the struct of arrays and its column views.
+macro_rules! define_particles {
+    ($( $(#[doc = $doc:literal])* $name:ident: $element:ident { $($about:tt)* } ),* $(,)?) => {
+        /// The state of every particle, one `Vec` per field of the field list
+        /// ([`FIELDS`](super::fields::FIELDS)). All vectors have the same length.
+        #[derive(Clone, Debug, Default, PartialEq)]
+        pub struct Particles<const D: usize> {
+            $( $(#[doc = $doc])* pub $name: Vec<$crate::model::fields::particle_element!($element)>, )*
+        }
+
+        impl<const D: usize> Particles<D> {
+            /// Every field's array, in the order of [`FIELDS`].
+            pub fn columns(&self) -> [Column<'_, D>; FIELDS.len()] {
+                [$( Column::$element(&self.$name), )*]
+            }
+
+            /// Every field's array, to change, in the order of [`FIELDS`].
+            pub fn columns_mut(&mut self) -> [ColumnMut<'_, D>; FIELDS.len()] {
+                [$( ColumnMut::$element(&mut self.$name), )*]
+            }
+        }
+    };
 }
+
+particle_fields!(define_particles);
 
 impl<const D: usize> Particles<D> {
     pub fn len(&self) -> usize {
@@ -47,32 +71,52 @@ impl<const D: usize> Particles<D> {
         self.position.is_empty()
     }
 
-    /// Appends one particle at rest with zero pressure.
+    /// Appends one particle: at `position` with `velocity`, every other field at rest (zero
+    /// pressure, not on the surface).
     pub fn push(&mut self, position: Vector<D>, velocity: Vector<D>, kind: Kind) {
-        self.position.push(position);
-        self.velocity.push(velocity);
-        self.pressure.push(0.0);
-        self.number_density.push(0.0);
-        self.kind.push(kind);
-        self.free_surface.push(false);
+        let i = self.len();
+        self.columns_mut().into_iter().for_each(|column| column.resize_at_rest(i + 1));
+        self.position[i] = position;
+        self.velocity[i] = velocity;
+        self.kind[i] = kind;
     }
 
     /// Keeps the particles for which `keep` is true, in order.
     pub fn retain(&mut self, keep: &[bool]) {
-        fn filter<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut k = keep.iter();
-            v.retain(|_| *k.next().unwrap_or(&true));
-        }
-        filter(&mut self.position, keep);
-        filter(&mut self.velocity, keep);
-        filter(&mut self.pressure, keep);
-        filter(&mut self.number_density, keep);
-        filter(&mut self.kind, keep);
-        filter(&mut self.free_surface, keep);
+        self.columns_mut().into_iter().for_each(|column| column.retain(keep));
     }
 
     /// Number of fluid particles.
     pub fn fluid_count(&self) -> usize {
         self.kind.iter().filter(|k| **k == Kind::Fluid).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_code_decodes_to_its_kind_and_no_other_does() {
+        for kind in Kind::ALL {
+            assert_eq!(Kind::from_code(kind.code()), Some(kind));
+        }
+        assert!((Kind::ALL.len() as u8..=u8::MAX).all(|code| Kind::from_code(code).is_none()));
+    }
+
+    #[test]
+    fn push_and_retain_keep_every_column_in_step() {
+        let mut p = Particles::<2>::default();
+        for i in 0..4 {
+            p.push(Vector::<2>::new(i as f64, 0.0), Vector::<2>::new(0.0, i as f64), Kind::ALL[i % 3]);
+        }
+        p.pressure[2] = 5.0;
+        p.free_surface[3] = true;
+        assert!(p.columns().iter().all(|c| c.len() == 4));
+        assert_eq!((p.pressure[0], p.number_density[1], p.free_surface[0]), (0.0, 0.0, false));
+        p.retain(&[true, false, true]);
+        assert!(p.columns().iter().all(|c| c.len() == 3), "entries past `keep` are kept");
+        assert_eq!(p.position[1], Vector::<2>::new(2.0, 0.0));
+        assert_eq!((p.pressure[1], p.kind[1], p.free_surface[2]), (5.0, Kind::Dummy, true));
     }
 }
