@@ -10,10 +10,12 @@ EXPECTED.json (default: FILE with a .json extension) is written next to the file
     python tests/vtkhdf_reader.py /tmp/fx/particles_2d.vtkhdf
 
 It holds {"frames": [{"time", "position", "velocity", "pressure", "number_density", "kind",
-"free_surface"}, ...]}. The script reads every step, both by index (SetStep) and by time through
-the pipeline (UpdateTimeStep), and compares times, point and vertex counts, every point
-coordinate and array value exactly, array types and component counts. It prints each mismatch
-and exits 1 if there is any (2 on bad usage). Needs the `vtk` and `numpy` pip packages.
+"free_surface", "extra"}, ...]}, where the optional "extra" maps the name of each extra array a
+method published to its values (float64; a list of three numbers per point for a vector). The
+script reads every step, both by index (SetStep) and by time through the pipeline
+(UpdateTimeStep), and compares times, point and vertex counts, every point coordinate and array
+value exactly, array types and component counts. It prints each mismatch and exits 1 if there is
+any (2 on bad usage). Needs the `vtk` and `numpy` pip packages.
 """
 
 import json
@@ -69,7 +71,14 @@ def check_output(c, out, frame, label):
             row = int(np.argwhere(points != expected)[0][0])
             c.check(False, f"{label}: point {row} is {points[row].tolist()}, expected {expected[row].tolist()}")
     point_data = out.GetPointData()
-    for name, (vtk_type, components) in ARRAYS.items():
+    extra = frame.get("extra", {})
+    arrays = dict(ARRAYS)
+    for name, values in extra.items():
+        arrays[name] = (vtk.VTK_DOUBLE, 3 if values and isinstance(values[0], list) else 1)
+    expected_names = sorted(arrays)
+    names = sorted(point_data.GetArrayName(k) for k in range(point_data.GetNumberOfArrays()))
+    c.check(names == expected_names, f"{label}: point arrays {names}, expected {expected_names}")
+    for name, (vtk_type, components) in arrays.items():
         array = point_data.GetArray(name)
         if not c.check(array is not None, f"{label}: no point array {name!r}"):
             continue
@@ -81,7 +90,7 @@ def check_output(c, out, frame, label):
         if array.GetNumberOfTuples() != n or n == 0:
             continue
         got = vtk_to_numpy(array).astype(np.float64).reshape(n, components)
-        want = np.array(frame[name], dtype=np.float64).reshape(n, components)
+        want = np.array(frame[name] if name in ARRAYS else extra[name], dtype=np.float64).reshape(n, components)
         if not np.array_equal(got, want):
             row = int(np.argwhere(got != want)[0][0])
             c.check(False, f"{label}: {name}[{row}] is {got[row].tolist()}, expected {want[row].tolist()}")

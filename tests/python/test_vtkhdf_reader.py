@@ -18,7 +18,7 @@ pytest.importorskip("vtk")
 ROOT = Path(__file__).resolve().parents[2]
 CMPS_BIN = Path(os.environ.get("CMPS_BIN", ROOT / "target" / "release" / "cmps"))
 FIXTURE_TOOL = Path(os.environ.get("CMPS_VTK_FIXTURE", CMPS_BIN.parent / "examples" / "vtk_fixture"))
-FIXTURES = ["particles_2d", "particles_3d", "particles_single"]
+FIXTURES = ["particles_2d", "particles_3d", "particles_single", "particles_extra"]
 
 spec = importlib.util.spec_from_file_location("vtkhdf_reader", ROOT / "tests" / "vtkhdf_reader.py")
 vtkhdf_reader = importlib.util.module_from_spec(spec)
@@ -41,6 +41,23 @@ def fixture_dir(tmp_path_factory):
 def test_vtk_reads_the_fixture_as_written(fixture_dir, name):
     path = fixture_dir / f"{name}.vtkhdf"
     assert vtkhdf_reader.check_file(path, path.with_suffix(".json")) == []
+
+
+def test_a_wrong_or_missing_extra_array_is_reported(fixture_dir, tmp_path):
+    path = fixture_dir / "particles_extra.vtkhdf"
+    expected = json.loads(path.with_suffix(".json").read_text())
+    expected["frames"][0]["extra"]["shifting"][1][0] += 1.0
+    wrong = tmp_path / "wrong_extra.json"
+    wrong.write_text(json.dumps(expected))
+    failures = vtkhdf_reader.check_file(path, wrong)
+    assert any(f.startswith("step 0 (SetStep): shifting[1] is") for f in failures), failures
+    plain = json.loads(path.with_suffix(".json").read_text())
+    for frame in plain["frames"]:
+        del frame["extra"]
+    unexpected = tmp_path / "no_extra.json"
+    unexpected.write_text(json.dumps(plain))
+    failures = vtkhdf_reader.check_file(path, unexpected)
+    assert any("point arrays" in f for f in failures), failures
 
 
 def test_a_wrong_value_is_reported(fixture_dir, tmp_path):
