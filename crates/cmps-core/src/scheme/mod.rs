@@ -2,6 +2,7 @@
 //! that owns the particles ([`simulation`]) and its time step ([`step`]), the pressure Poisson
 //! solve ([`ppe`]) and the thread pool the step runs on ([`pool`]).
 
+pub mod any;
 pub mod divergence;
 pub mod operators;
 pub mod pool;
