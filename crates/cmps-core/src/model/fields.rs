@@ -1,13 +1,16 @@
 //! The particle fields, each described once: its name, what its elements are, whether a
 //! checkpoint keeps it and whether the frames write it.
 //!
-//! [`particle_fields!`] holds the list. Each place that needs every field expands the list its
+//! `particle_fields!` holds the list. Each place that needs every field expands the list its
 //! own way: [`FIELDS`] (the table below, read at run time by the checkpoint, the frame writer and
 //! reader, and the Python accessors), the particle arrays
 //! ([`Particles`](super::particles::Particles), whose `push` and `retain` go over every column)
 //! and a frame read back ([`FrameData`](crate::io::FrameData)). A field added to the list is
-//! pushed, retained, written to the frames and read back without touching those; a field the
-//! checkpoint keeps changes the checkpoint's layout (see [`crate::io::checkpoint`]).
+//! pushed, retained, checkpointed, written to the frames and read back without touching those.
+//! What it does ask for: a getter of `cmps.Simulation` under its Python name (each getter hands
+//! that name to one generic conversion) with its line in the `.pyi` stub (a test checks the stub
+//! against the list), and, if the checkpoint keeps it, a new checkpoint version (see
+//! [`crate::io::checkpoint`]); the tests that pin today's file layouts say so when they fail.
 
 use super::particles::{Kind, Vector};
 
@@ -43,7 +46,7 @@ macro_rules! field_table {
     ($( $(#[doc = $doc:literal])* $name:ident: $element:ident {
         python: $python:literal, checkpoint: $checkpoint:literal, frames: $frames:ident $(,)?
     } ),* $(,)?) => {
-        /// Every particle field, in the order of the list ([`particle_fields!`]).
+        /// Every particle field, in the order of the list (`particle_fields!`).
         pub const FIELDS: &[Field] = &[$(
             Field {
                 name: stringify!($name),
@@ -114,11 +117,6 @@ pub enum InFrames {
     PointData,
     /// Not written: state the frames need not show.
     Omitted,
-}
-
-/// The field named `name`, if there is one.
-pub fn field(name: &str) -> Option<&'static Field> {
-    FIELDS.iter().find(|f| f.name == name)
 }
 
 /// A field's array borrowed from the particles, or an extra array a method publishes to the
@@ -270,8 +268,7 @@ mod tests {
         }
         let points: Vec<_> = FIELDS.iter().filter(|f| f.frames == InFrames::Points).map(|f| f.name).collect();
         assert_eq!(points, ["position"], "the frames' points are the positions, and only they");
-        assert_eq!(field("position").map(|f| f.element), Some(Element::Vector));
-        assert_eq!(field("nothing"), None);
+        assert_eq!(FIELDS[0].element, Element::Vector, "the position comes first: `Particles::len` counts it");
     }
 
     #[test]

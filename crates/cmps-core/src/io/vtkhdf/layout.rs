@@ -1,5 +1,5 @@
 //! The particle file on disk: a VTKHDF 2.x transient `PolyData`, the names of its datasets, and
-//! the open handles to them ([`Layout`]) with what the committed frames occupy ([`Extent`]).
+//! the open handles to them (`Layout`) with what the committed frames occupy (`Extent`).
 //!
 //! ParaView (5.12+) and VTK (9.3+) open the file with `vtkHDFReader` as a time series; each particle
 //! is a vertex cell. The layout is the one VTK's own `vtkHDFWriter` produces for a transient

@@ -30,15 +30,25 @@ fn pad<const D: usize>(v: &Vector<D>) -> [f64; 3] {
     out
 }
 
+fn remove(path: &std::path::Path) -> OutputResult<()> {
+    std::fs::remove_file(path).map_err(|e| OutputError::io(path, e))
+}
+
+/// A new file at `path` holding `frames` (without extra arrays).
+fn file_with(path: &std::path::Path, frames: &[(f64, Particles<2>)]) -> OutputResult<ParticleFile> {
+    let mut file = ParticleFile::create(path, &[])?;
+    for (t, p) in frames {
+        file.write_frame(*t, p, &[])?;
+    }
+    Ok(file)
+}
+
 #[test]
 fn round_trip_2d_changing_counts() -> OutputResult<()> {
     let path = test_path("round_trip_2d.vtkhdf");
     let frames = frames_2d();
     {
-        let mut file = ParticleFile::create(&path, &[])?;
-        for (t, p) in &frames {
-            file.write_frame(*t, p, &[])?;
-        }
+        let file = file_with(&path, &frames)?;
         assert_eq!(file.frame_count(), 3);
         assert_eq!(file.times()?, vec![0.0, 0.25, 0.5]);
     }
@@ -50,7 +60,7 @@ fn round_trip_2d_changing_counts() -> OutputResult<()> {
         read_frame(&path, 3),
         Err(OutputError::Invalid { .. })
     ));
-    std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
+    remove(&path)
 }
 
 #[test]
@@ -60,7 +70,7 @@ fn round_trip_3d() -> OutputResult<()> {
     ParticleFile::create(&path, &[])?.write_frame(1.5, &p, &[])?;
     assert_eq!(read_times(&path)?, vec![1.5]);
     assert_eq!(read_frame(&path, 0)?, expected(1.5, &p));
-    std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
+    remove(&path)
 }
 
 #[test]
@@ -75,19 +85,14 @@ fn readable_while_open_and_after_each_frame() -> OutputResult<()> {
         assert_eq!(read_frame(&path, i)?, expected(*t, p));
     }
     drop(file);
-    std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
+    remove(&path)
 }
 
 #[test]
 fn append_and_truncate_for_resume() -> OutputResult<()> {
     let path = test_path("resume.vtkhdf");
     let frames = frames_2d();
-    {
-        let mut file = ParticleFile::create(&path, &[])?;
-        for (t, p) in &frames {
-            file.write_frame(*t, p, &[])?;
-        }
-    }
+    drop(file_with(&path, &frames)?);
     // Resume from a checkpoint at t = 0.3: frame 2 (t = 0.5) is stale.
     let replacement = particles::<2>(6, 100.0);
     {
@@ -113,7 +118,7 @@ fn append_and_truncate_for_resume() -> OutputResult<()> {
     }
     assert_eq!(read_times(&path)?, vec![2.0]);
     assert_eq!(read_frame(&path, 0)?, expected(2.0, &frames[1].1));
-    std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
+    remove(&path)
 }
 
 #[test]
@@ -121,11 +126,8 @@ fn uncommitted_frame_data_is_ignored_and_trimmed() -> OutputResult<()> {
     let path = test_path("partial.vtkhdf");
     let frames = frames_2d();
     {
-        let mut file = ParticleFile::create(&path, &[])?;
-        file.write_frame(frames[0].0, &frames[0].1, &[])?;
-        file.write_frame(frames[1].0, &frames[1].1, &[])?;
-        // Simulate a crash after a frame's data went out but before NSteps was bumped.
-        file.write_frame(frames[2].0, &frames[2].1, &[])?;
+        // Simulate a crash after the third frame's data went out but before NSteps was bumped.
+        let mut file = file_with(&path, &frames)?;
         file.set_committed_frames(2)?;
     }
     assert_eq!(read_times(&path)?, vec![0.0, 0.25]);
@@ -136,7 +138,7 @@ fn uncommitted_frame_data_is_ignored_and_trimmed() -> OutputResult<()> {
         file.write_frame(0.5, &frames[0].1, &[])?;
     }
     assert_eq!(read_frame(&path, 2)?, expected(0.5, &frames[0].1));
-    std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
+    remove(&path)
 }
 
 #[test]
@@ -152,7 +154,7 @@ fn empty_frame_and_errors() -> OutputResult<()> {
     ));
     drop(file);
     assert_eq!(read_frame(&path, 0)?, FrameData::default());
-    std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))?;
+    remove(&path)?;
 
     let missing = test_path("missing.vtkhdf");
     assert!(matches!(
@@ -180,7 +182,7 @@ fn point_data_arrays_are_the_fields_the_frames_write() -> OutputResult<()> {
     assert_eq!(names("VTKHDF/PointData")?, arrays);
     assert_eq!(names("VTKHDF/Steps/PointDataOffsets")?, arrays);
     drop(file);
-    std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
+    remove(&path)
 }
 
 fn extra_arrays() -> [ExtraArray; 2] {
@@ -228,8 +230,8 @@ fn extra_arrays_round_trip_and_resume() -> OutputResult<()> {
     let path_3d = test_path("extra_3d.vtkhdf");
     write_with_extra(&mut ParticleFile::create(&path_3d, &extra_arrays())?, 1.0, &p3)?;
     assert_eq!(read_frame(&path_3d, 0)?, expected_with_extra(1.0, &p3));
-    std::fs::remove_file(&path_3d).map_err(|e| OutputError::io(&path_3d, e))?;
-    std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
+    remove(&path_3d)?;
+    remove(&path)
 }
 
 #[test]
@@ -256,7 +258,7 @@ fn extra_arrays_must_be_declared_and_given_whole() -> OutputResult<()> {
     let mut plain = ParticleFile::create(&test_path("plain.vtkhdf"), &[])?;
     let given = [("corrective", Column::Scalar(&scalars))];
     assert!(matches!(plain.write_frame(0.0, &p, &given), Err(OutputError::Invalid { .. })));
-    std::fs::remove_file(plain.path()).map_err(|e| OutputError::io(plain.path(), e))?;
+    remove(plain.path())?;
     drop(file);
-    std::fs::remove_file(&path).map_err(|e| OutputError::io(&path, e))
+    remove(&path)
 }
