@@ -116,7 +116,8 @@ impl PySimulation {
         if self.frames.as_ref().is_none_or(|(open, _)| *open != path) {
             // Close the previous file first: it may be the one being replaced.
             self.frames = None;
-            let open = || if append && path.exists() { ParticleFile::open_append(&path) } else { ParticleFile::create(&path, &[]) };
+            let extra = self.simulation.extra_arrays();
+            let open = || if append && path.exists() { ParticleFile::open_append(&path) } else { ParticleFile::create(&path, &extra) };
             let file = guarded(open)?.map_err(|e| to_py_err(py, e.into()))?;
             self.frames = Some((path.clone(), file));
         }

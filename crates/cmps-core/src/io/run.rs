@@ -44,7 +44,7 @@ impl Run {
         }
         let case_path = dir.join("case.toml");
         std::fs::write(&case_path, case.to_toml()).map_err(|source| Error::Io { path: case_path.display().to_string(), source })?;
-        let mut frames = ParticleFile::create(&dir.join("particles.vtkhdf"), &[])?;
+        let mut frames = ParticleFile::create(&dir.join("particles.vtkhdf"), &simulation.extra_arrays())?;
         let columns = Diagnostics::columns(simulation.dimension());
         let mut diagnostics = DiagnosticsCsv::create(&dir.join("diagnostics.csv"), &columns, &Diagnostics::INTEGER_COLUMNS)?;
         let mut gauges = None;

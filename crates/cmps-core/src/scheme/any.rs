@@ -5,10 +5,10 @@ use std::path::Path;
 
 use crate::analysis::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
-use crate::io::ParticleFile;
+use crate::io::{ExtraArray, ParticleFile};
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::io::run::{every_region_fills, surface_heights};
-use crate::model::fields::{FIELDS, Values};
+use crate::model::fields::{Column, FIELDS, Values};
 use crate::model::particles::Kind;
 use crate::scheme::Simulation;
 use crate::setup::case::Case;
@@ -123,9 +123,18 @@ impl AnySimulation {
         each_dimension!(self, s => checkpoint.restore(s, path))
     }
 
-    /// Appends the current state as one frame (of a file without extra arrays).
+    /// The frames' extra arrays ([`Simulation::extra_arrays`]).
+    pub fn extra_arrays(&self) -> Vec<ExtraArray> {
+        each_dimension!(self, s => s.extra_arrays())
+    }
+
+    /// Appends the current state as one frame, with its extra arrays.
     pub fn write_frame(&self, file: &mut ParticleFile) -> Result<()> {
-        each_dimension!(self, s => file.write_frame(s.time(), &s.particles, &[]).map_err(Error::from))
+        each_dimension!(self, s => {
+            let values = s.extra_values();
+            let extra: Vec<_> = values.iter().map(|(name, v)| (*name, Column::Scalar(v))).collect();
+            file.write_frame(s.time(), &s.particles, &extra).map_err(Error::from)
+        })
     }
 
     /// Whether the clock has reached `until` (capped at `time.end`), with the round-off slack of

@@ -2,6 +2,8 @@
 
 use crate::analysis::diagnostics::{self, Diagnostics, EnergyBudget};
 use crate::error::{Error, Result};
+use crate::io::ExtraArray;
+use crate::model::fields::Element;
 use crate::model::neighbour::{CellGrid, NeighbourList};
 use crate::model::particles::{Kind, Particles, Vector};
 use crate::model::space::Space;
@@ -157,6 +159,27 @@ impl<const D: usize> Simulation<D> {
     /// Diagnostics of the last step (or of the initial state).
     pub fn diagnostics(&self) -> &Diagnostics {
         &self.last
+    }
+
+    /// The frames' extra arrays: those the scheme's operators publish, with
+    /// `output.operator_arrays` (none otherwise).
+    pub fn extra_arrays(&self) -> Vec<ExtraArray> {
+        self.operator_arrays().into_iter().map(|(name, _)| ExtraArray::new(name, Element::Scalar)).collect()
+    }
+
+    /// The values of [`Self::extra_arrays`] for a frame of the current state: NaN where an
+    /// operator's array does not describe these particles (before its first evaluation, or
+    /// after the step removed particles, which it evaluated before the removal).
+    pub fn extra_values(&self) -> Vec<(&'static str, Vec<f64>)> {
+        let n = self.particles.len();
+        self.operator_arrays()
+            .into_iter()
+            .map(|(name, values)| (name, if values.len() == n { values.to_vec() } else { vec![f64::NAN; n] }))
+            .collect()
+    }
+
+    fn operator_arrays(&self) -> Vec<(&'static str, &[f64])> {
+        if self.case.output.operator_arrays { self.scheme.pressure_gradient.published() } else { Vec::new() }
     }
 
     pub(super) fn measure(&self, dt: f64, report: SolveReport, wall_seconds: f64) -> Diagnostics {

@@ -120,6 +120,10 @@ impl<const D: usize> PressureGradient<D> for Cmps {
     fn radius(&self) -> f64 {
         self.lattice.r_e
     }
+
+    fn published(&self) -> Vec<(&'static str, &[f64])> {
+        vec![("p_hat", &self.p_hat)]
+    }
 }
 
 #[cfg(test)]

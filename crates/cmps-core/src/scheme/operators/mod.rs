@@ -141,6 +141,12 @@ pub trait PressureGradient<const D: usize>: Send + Sync {
 
     /// Its radius r_e [m].
     fn radius(&self) -> f64;
+
+    /// The per-particle arrays it keeps, by name, as of its last evaluation (written to the
+    /// frames with `output.operator_arrays`).
+    fn published(&self) -> Vec<(&'static str, &[f64])> {
+        Vec::new()
+    }
 }
 
 /// maxᵢ f(i) over the fluid particles (0 if none), in parallel; a maximum does not depend on

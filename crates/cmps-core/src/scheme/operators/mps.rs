@@ -57,6 +57,10 @@ impl<const D: usize> PressureGradient<D> for Mps {
     fn radius(&self) -> f64 {
         self.reference.r_e
     }
+
+    fn published(&self) -> Vec<(&'static str, &[f64])> {
+        vec![("p_hat", &self.p_hat)]
+    }
 }
 
 /// The coefficient of eq 4 for one pair: (2d/(λ0 n0)) w(|r_ij|).

@@ -518,11 +518,15 @@ pub struct Output {
     /// interrupted (SIGINT, SIGTERM).
     #[serde(default)]
     pub checkpoint_interval: f64,
+    /// Also write the arrays the chosen operators keep to the frames (`p_hat` of the pressure
+    /// gradient, eq 7), to look at a method in ParaView. Default false.
+    #[serde(default)]
+    pub operator_arrays: bool,
 }
 
 impl Default for Output {
     fn default() -> Self {
-        Self { interval: default_interval(), gauges: Vec::new(), checkpoint_interval: 0.0 }
+        Self { interval: default_interval(), gauges: Vec::new(), checkpoint_interval: 0.0, operator_arrays: false }
     }
 }
 
