@@ -204,14 +204,14 @@ impl Source<'_> {
 }
 
 fn breaking(dir: &Path) -> Result<(), Failure> {
-    let rows = cmps_core::io::run::remeasure_breaking(dir)?;
+    let rows = cmps_core::analysis::remeasure::breaking(dir)?;
     say!("{}: {rows} frames measured", dir.join("breaking.csv").display());
     Ok(())
 }
 
 fn gauges(dir: &Path, at: &[f64], output: Option<PathBuf>) -> Result<(), Failure> {
     let path = output.unwrap_or_else(|| dir.join("gauges_frames.csv"));
-    let rows = cmps_core::io::run::remeasure_gauges(dir, at, &path)?;
+    let rows = cmps_core::analysis::remeasure::gauges(dir, at, &path)?;
     say!("{}: {} gauges on {rows} frames", path.display(), at.len());
     Ok(())
 }

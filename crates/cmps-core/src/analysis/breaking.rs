@@ -21,6 +21,7 @@
 use crate::model::neighbour::{CellGrid, NeighbourList};
 use crate::model::particles::{Kind, Particles, Vector};
 use crate::model::space::Space;
+use crate::setup::case::Case;
 
 /// Slabs start this fraction of H above the still-water level (below it lies the still water
 /// ahead of the wave, whose shoreline is no part of the face) ...
@@ -99,6 +100,14 @@ impl BreakingTracker {
     /// `still_level` is the height of the still-water surface (y), `wave_height` H0.
     pub fn new(still_level: f64, wave_height: f64, l0: f64) -> Self {
         Self { still_level, wave_height, l0, breaking: None, impact: None, jet_seen: false, shoreline: None }
+    }
+
+    /// The tracker of a case's wave: 2D cases with a wavemaker have one, which follows the first
+    /// wavemaker's wave. The still-water level of a wavemaker case is y = h0 (the bed at the
+    /// paddle is at y = 0).
+    pub fn of_case(case: &Case) -> Option<Self> {
+        let w = case.wavemaker.first().filter(|_| case.domain.dimension == 2)?;
+        Some(Self::new(w.still_water_depth, w.wave_height, case.particles.spacing))
     }
 
     /// Breaking point, time, height and depth, once the face has been vertical.

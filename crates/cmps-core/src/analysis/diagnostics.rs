@@ -28,7 +28,7 @@ impl CompensatedSum {
     }
 }
 
-/// One row of `diagnostics.csv`.
+/// One row of `diagnostics.csv`; [`Diagnostics::fields`] describes its columns.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Diagnostics {
     pub step: u64,
@@ -56,40 +56,151 @@ pub struct Diagnostics {
 }
 
 impl Diagnostics {
+    /// The fields of a row, in the order of the columns of `diagnostics.csv`, each described once
+    /// for the file's header and rows and for the Python `StepReport`.
+    pub fn fields() -> &'static [Field] {
+        static ALL: [Field; FIELDS.len()] = FIELDS;
+        &ALL
+    }
+
+    /// The field called `name`.
+    pub fn field(name: &str) -> Option<&'static Field> {
+        Self::fields().iter().find(|f| f.name == name)
+    }
+
     /// Column names of `diagnostics.csv` for dimension `d`.
     pub fn columns(d: usize) -> Vec<&'static str> {
-        let mut c = vec!["step", "time", "dt", "fluid_particles", "removed_particles", "momentum_x", "momentum_y"];
-        if d == 3 {
-            c.extend(["momentum_z", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z"]);
-        } else {
-            c.push("angular_momentum");
-        }
-        c.extend(["kinetic_energy", "potential_energy"]);
-        c.extend(EnergyBudget::COLUMNS);
-        c.extend(["max_speed", "surface_particles", "cg_iterations", "cg_residual", "wall_seconds"]);
-        c
+        Self::fields().iter().flat_map(|f| f.columns(d)).collect()
     }
 
     /// Columns that hold integers.
-    pub const INTEGER_COLUMNS: [&'static str; 5] =
-        ["step", "fluid_particles", "removed_particles", "surface_particles", "cg_iterations"];
+    pub const INTEGER_COLUMNS: [&'static str; 5] = integer_columns();
 
     /// The values in the order of [`Diagnostics::columns`].
     pub fn values(&self) -> Vec<f64> {
-        let mut v = vec![self.step as f64, self.time, self.dt, self.fluid_particles as f64, self.removed_particles as f64];
-        v.extend(&self.momentum);
-        v.extend(&self.angular_momentum);
-        v.extend([self.kinetic_energy, self.potential_energy]);
-        v.extend(self.energy_budget.values());
-        v.extend([
-            self.max_speed,
-            self.surface_particles as f64,
-            self.cg_iterations as f64,
-            self.cg_residual,
-            self.wall_seconds,
-        ]);
+        let mut v = Vec::new();
+        for field in Self::fields() {
+            match field.value(self) {
+                Value::Integer(n) => v.push(n as f64),
+                Value::Real(x) => v.push(x),
+                Value::Components(c) => v.extend(c),
+            }
+        }
         v
     }
+}
+
+/// One field of a [`Diagnostics`] row: its name, what it holds, and how it is read and laid out
+/// in columns.
+#[derive(Clone, Copy)]
+pub struct Field {
+    pub name: &'static str,
+    /// What the field holds, with its unit.
+    pub doc: &'static str,
+    get: Get,
+}
+
+/// How a field is read from a row, and so which columns it fills.
+#[derive(Clone, Copy)]
+enum Get {
+    /// One integer column, named after the field.
+    Integer(fn(&Diagnostics) -> u64),
+    /// One real column, named after the field.
+    Real(fn(&Diagnostics) -> f64),
+    /// A vector: one column per axis of the dimension (the first two names in 2D).
+    PerAxis(fn(&Diagnostics) -> &[f64], [&'static str; 3]),
+    /// A rotation r × u: in 2D its z component alone (the first name), in 3D three components
+    /// (the other three).
+    Rotation(fn(&Diagnostics) -> &[f64], [&'static str; 4]),
+}
+
+/// A field's value in one row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value<'a> {
+    Integer(u64),
+    Real(f64),
+    /// The components of a vector or a rotation, one per column.
+    Components(&'a [f64]),
+}
+
+impl Field {
+    const fn integer(name: &'static str, doc: &'static str, get: fn(&Diagnostics) -> u64) -> Self {
+        Self { name, doc, get: Get::Integer(get) }
+    }
+
+    const fn real(name: &'static str, doc: &'static str, get: fn(&Diagnostics) -> f64) -> Self {
+        Self { name, doc, get: Get::Real(get) }
+    }
+
+    /// The field's value in `row`.
+    pub fn value<'a>(&self, row: &'a Diagnostics) -> Value<'a> {
+        match self.get {
+            Get::Integer(get) => Value::Integer(get(row)),
+            Get::Real(get) => Value::Real(get(row)),
+            Get::PerAxis(get, _) | Get::Rotation(get, _) => Value::Components(get(row)),
+        }
+    }
+
+    /// The field's columns in dimension `d`.
+    pub fn columns(&self, d: usize) -> Vec<&'static str> {
+        match self.get {
+            Get::Integer(_) | Get::Real(_) => vec![self.name],
+            Get::PerAxis(_, axes) => axes[..d].to_vec(),
+            Get::Rotation(_, names) => if d == 2 { vec![names[0]] } else { names[1..].to_vec() },
+        }
+    }
+}
+
+const FIELDS: [Field; 18] = [
+    Field::integer("step", "Step number (0 for the initial state).", |d| d.step),
+    Field::real("time", "Simulated time after the step [s].", |d| d.time),
+    Field::real("dt", "Time step taken [s] (0 for the initial state).", |d| d.dt),
+    Field::integer("fluid_particles", "Fluid particles in the domain.", |d| d.fluid_particles as u64),
+    Field::integer("removed_particles", "Fluid particles removed so far (left the domain).", |d| d.removed_particles as u64),
+    Field {
+        name: "momentum",
+        doc: "Linear momentum G = Σ mᵢuᵢ of the fluid [kg m/s], one entry per axis.",
+        get: Get::PerAxis(|d| &d.momentum, ["momentum_x", "momentum_y", "momentum_z"]),
+    },
+    Field {
+        name: "angular_momentum",
+        doc: "Angular momentum H = Σ rᵢ × mᵢuᵢ about the origin [kg m²/s]: (z,) in 2D, (x, y, z) in 3D.",
+        get: Get::Rotation(|d| &d.angular_momentum, ["angular_momentum", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z"]),
+    },
+    Field::real("kinetic_energy", "Kinetic energy of the fluid [J].", |d| d.kinetic_energy),
+    Field::real("potential_energy", "Potential energy of the fluid, Σ −mᵢ g·rᵢ, zero at the origin [J].", |d| d.potential_energy),
+    Field::real(
+        "energy_explicit",
+        "Change of the fluid's kinetic + potential energy in the predictor (gravity, viscosity) [J].",
+        |d| d.energy_budget.explicit,
+    ),
+    Field::real("energy_collision", "Change of the fluid's energy in the collision guard [J].", |d| d.energy_budget.collision),
+    Field::real(
+        "energy_pressure",
+        "Change of the fluid's energy in the pressure correction, moving walls' work included [J].",
+        |d| d.energy_budget.pressure,
+    ),
+    Field::real("energy_removed", "Minus the energy of the fluid particles that left the domain in the step [J].", |d| d.energy_budget.removed),
+    Field::real("max_speed", "Largest fluid speed [m/s].", |d| d.max_speed),
+    Field::integer("surface_particles", "Fluid particles on the free surface.", |d| d.surface_particles as u64),
+    Field::integer("cg_iterations", "Conjugate-gradient iterations of the pressure solve.", |d| d.cg_iterations as u64),
+    Field::real("cg_residual", "Relative residual ‖Ap − b‖/‖b‖ the pressure solve reached.", |d| d.cg_residual),
+    Field::real("wall_seconds", "Wall-clock seconds of the step.", |d| d.wall_seconds),
+];
+
+/// The names of the integer fields, checked at compile time to be `N`.
+const fn integer_columns<const N: usize>() -> [&'static str; N] {
+    let mut names = [""; N];
+    let (mut i, mut n) = (0, 0);
+    while i < FIELDS.len() {
+        if let Get::Integer(_) = FIELDS[i].get {
+            names[n] = FIELDS[i].name;
+            n += 1;
+        }
+        i += 1;
+    }
+    assert!(n == N, "Diagnostics::INTEGER_COLUMNS must name every integer field");
+    names
 }
 
 /// The change of the fluid's mechanical energy E = Σ ½ mᵢ|uᵢ|² − mᵢ g·rᵢ across each stage of one
@@ -112,9 +223,6 @@ pub struct EnergyBudget {
 }
 
 impl EnergyBudget {
-    /// The budget's columns in `diagnostics.csv`.
-    pub const COLUMNS: [&'static str; 4] = ["energy_explicit", "energy_collision", "energy_pressure", "energy_removed"];
-
     pub fn values(&self) -> [f64; 4] {
         [self.explicit, self.collision, self.pressure, self.removed]
     }
@@ -200,42 +308,6 @@ pub fn surge_front<const D: usize>(particles: &Particles<D>, floor: f64, height:
         .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
 }
 
-/// Free-surface height at a wave gauge at `x` (2D): the window |x' − x| < GAUGE_BINS·l0/2 is cut
-/// into bins one spacing wide; the surface in a bin is its highest water particle plus l0/2
-/// (particle centres sit half a spacing below the surface they stand for), and the gauge reads
-/// the mean over the bins. Averaging bins takes out most of the ±l0/2 jitter of a single column,
-/// and taking the top (not the water area per length) keeps the dilated particles of a crest
-/// from reading low. Spray (a particle with fewer than GAUGE_MIN_NEIGHBOURS water neighbours
-/// within 1.5 l0) is not water. NaN if the window holds no water.
-pub fn surface_height<const D: usize>(particles: &Particles<D>, x: f64, l0: f64) -> f64 {
-    let half_width = 0.5 * GAUGE_BINS as f64 * l0;
-    let near: Vec<Vector<D>> = (0..particles.len())
-        .filter(|&i| particles.kind[i] == Kind::Fluid && (particles.position[i][0] - x).abs() < half_width + 1.5 * l0)
-        .map(|i| particles.position[i])
-        .collect();
-    let mut top = [f64::NEG_INFINITY; GAUGE_BINS];
-    for p in &near {
-        let offset = p[0] - (x - half_width);
-        if !(0.0..2.0 * half_width).contains(&offset) {
-            continue;
-        }
-        let neighbours = near.iter().filter(|q| (*q - p).norm() < 1.5 * l0).count() - 1;
-        if neighbours >= GAUGE_MIN_NEIGHBOURS {
-            let bin = ((offset / l0) as usize).min(GAUGE_BINS - 1);
-            top[bin] = top[bin].max(p[D - 1] + 0.5 * l0);
-        }
-    }
-    let filled: Vec<f64> = top.into_iter().filter(|t| t.is_finite()).collect();
-    if filled.is_empty() { f64::NAN } else { filled.iter().sum::<f64>() / filled.len() as f64 }
-}
-
-/// Bins of a gauge's window: six spacings, short against a wave (a solitary wave's width ≈ 2/k
-/// is tens of spacings) and enough bins to average the jitter.
-const GAUGE_BINS: usize = 6;
-/// A particle of the water surface has at least this many water neighbours within 1.5 l0 (a
-/// flat surface gives 2 beside and 3 below); spray has fewer.
-const GAUGE_MIN_NEIGHBOURS: usize = 2;
-
 /// Sum of mᵢ|uᵢ| over fluid particles: the scale of the momentum-conservation checks.
 pub fn momentum_scale<const D: usize>(particles: &Particles<D>, mass: f64) -> (f64, f64) {
     let (mut linear, mut angular) = (CompensatedSum::default(), CompensatedSum::default());
@@ -260,6 +332,40 @@ mod tests {
             s.add(x);
         }
         assert_eq!(s.value(), 2.0);
+    }
+
+    #[test]
+    fn the_fields_give_the_columns_and_values_of_both_dimensions() {
+        let row = |d: usize| Diagnostics {
+            step: 7,
+            momentum: vec![1.0; d],
+            angular_momentum: vec![2.0; if d == 2 { 1 } else { 3 }],
+            cg_iterations: 12,
+            ..Diagnostics::default()
+        };
+        assert_eq!(
+            Diagnostics::columns(2),
+            [
+                "step", "time", "dt", "fluid_particles", "removed_particles", "momentum_x", "momentum_y", "angular_momentum",
+                "kinetic_energy", "potential_energy", "energy_explicit", "energy_collision", "energy_pressure", "energy_removed",
+                "max_speed", "surface_particles", "cg_iterations", "cg_residual", "wall_seconds",
+            ]
+        );
+        let columns_3d = Diagnostics::columns(3);
+        assert_eq!(
+            columns_3d[5..11],
+            ["momentum_x", "momentum_y", "momentum_z", "angular_momentum_x", "angular_momentum_y", "angular_momentum_z"]
+        );
+        for d in [2, 3] {
+            let (columns, values) = (Diagnostics::columns(d), row(d).values());
+            assert_eq!(columns.len(), values.len(), "{d}D");
+            let at = |name: &str| values[columns.iter().position(|c| *c == name).unwrap()];
+            assert_eq!((at("step"), at("momentum_y"), at("cg_iterations")), (7.0, 1.0, 12.0), "{d}D");
+        }
+        assert_eq!(Diagnostics::INTEGER_COLUMNS, ["step", "fluid_particles", "removed_particles", "surface_particles", "cg_iterations"]);
+        let row_3d = row(3);
+        assert_eq!(Diagnostics::field("angular_momentum").map(|f| f.value(&row_3d)), Some(Value::Components(&[2.0; 3])));
+        assert!(Diagnostics::field("momentum_x").is_none());
     }
 
     #[test]

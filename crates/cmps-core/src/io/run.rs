@@ -5,12 +5,14 @@
 use std::path::{Path, PathBuf};
 
 use crate::analysis::breaking::{BreakingRow, BreakingTracker};
+use crate::analysis::gauges::{gauge_columns, gauge_row, surface_heights};
+use crate::analysis::remeasure::replay_breaking;
 use crate::setup::case::Case;
+use crate::setup::geometry::every_region_fills;
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::analysis::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
 use crate::io::{DiagnosticsCsv, ParticleFile};
-use crate::model::particles::{Kind, Particles, Vector};
 use crate::scheme::step::Simulation;
 
 /// Frames are written at the first step at or past each multiple of `output.interval`; this
@@ -131,7 +133,7 @@ impl AnySimulation {
         })
     }
 
-    /// Free-surface heights at the case's gauges ([`crate::analysis::diagnostics::surface_height`]).
+    /// Free-surface heights at the case's gauges ([`crate::analysis::gauges::surface_height`]).
     pub fn gauge_heights(&self) -> Vec<f64> {
         let case = self.case();
         let l0 = case.particles.spacing;
@@ -195,10 +197,10 @@ impl Run {
         if !case.output.gauges.is_empty() {
             let columns = gauge_columns(&case.output.gauges);
             let mut file = DiagnosticsCsv::create(&dir.join("gauges.csv"), &columns.iter().map(String::as_str).collect::<Vec<_>>(), &[])?;
-            file.write_row(&gauge_row(&simulation))?;
+            file.write_row(&gauge_row(simulation.time(), simulation.gauge_heights()))?;
             gauges = Some(file);
         }
-        let mut breaking = match breaking_tracker(case) {
+        let mut breaking = match BreakingTracker::of_case(case) {
             Some(tracker) => Some((tracker, create_breaking_csv(&dir.join("breaking.csv"))?)),
             None => None,
         };
@@ -224,7 +226,7 @@ impl Run {
         let case_path = dir.join("case.toml");
         std::fs::write(&case_path, case.to_toml()).map_err(|source| Error::Io { path: case_path.display().to_string(), source })?;
         let frames_path = dir.join("particles.vtkhdf");
-        let breaking = match breaking_tracker(case) {
+        let breaking = match BreakingTracker::of_case(case) {
             Some(mut tracker) => {
                 replay_breaking(&mut tracker, &frames_path, time, |_| Ok(()))?;
                 let mut file = DiagnosticsCsv::open_append(&dir.join("breaking.csv"), &BreakingRow::INTEGER_COLUMNS)?;
@@ -298,7 +300,7 @@ impl Run {
         };
         self.diagnostics.write_row(&row.values())?;
         if let Some(gauges) = &mut self.gauges {
-            gauges.write_row(&gauge_row(&self.simulation))?;
+            gauges.write_row(&gauge_row(self.simulation.time(), self.simulation.gauge_heights()))?;
         }
         let interval = self.simulation.case().output.interval;
         if self.simulation.time() >= self.next_frame - FRAME_TIME_SLACK * interval || self.finished() {
@@ -338,158 +340,14 @@ fn advance_past(mut next: f64, time: f64, every: f64) -> f64 {
     next
 }
 
-/// Brings a fresh tracker to the state it had at `time` by observing the frames written up to
-/// then (the tracker remembers when the wave broke).
-fn replay_breaking(
-    tracker: &mut BreakingTracker,
-    frames: &Path,
-    time: f64,
-    mut each: impl FnMut(BreakingRow) -> Result<()>,
-) -> Result<()> {
-    for_each_frame(frames, time, |t, particles| each(tracker.observe(t, particles)))
-}
-
-/// Calls `each` with the time and the particles (positions and kinds) of every frame of a 2D
-/// run's particle file up to `time`.
-fn for_each_frame(frames: &Path, time: f64, mut each: impl FnMut(f64, &Particles<2>) -> Result<()>) -> Result<()> {
-    for (index, t) in crate::io::read_times(frames)?.into_iter().enumerate().filter(|(_, t)| *t <= time) {
-        let frame = crate::io::read_frame(frames, index)?;
-        let mut particles = Particles::<2>::default();
-        for (x, code) in frame.position.iter().zip(&frame.kind) {
-            let kind = match code {
-                0 => Kind::Fluid,
-                1 => Kind::Wall,
-                _ => Kind::Dummy,
-            };
-            particles.push(Vector::<2>::new(x[0], x[1]), Vector::<2>::zeros(), kind);
-        }
-        each(t, &particles)?;
-    }
-    Ok(())
-}
-
-/// The case a run in `dir` was made with (DIR/case.toml).
-fn case_of_run(dir: &Path) -> Result<Case> {
-    let case_path = dir.join("case.toml");
-    let text = std::fs::read_to_string(&case_path).map_err(|e| Error::Parse {
-        message: format!("{}: cannot read it ({e}): is {} the output directory of `cmps run`?", case_path.display(), dir.display()),
-    })?;
-    Case::from_toml_str(&text)
-}
-
-/// Writes `path` through `path.partial`, renamed over it once `fill` succeeds, so a failure
-/// leaves any old file as it was and no partial one.
-fn write_replacing(path: &Path, columns: &[&str], integers: &[&str], fill: impl FnOnce(&mut DiagnosticsCsv) -> Result<()>) -> Result<()> {
-    let mut name = path.as_os_str().to_owned();
-    name.push(".partial");
-    let partial = PathBuf::from(name);
-    let mut file = DiagnosticsCsv::create(&partial, columns, integers)?;
-    let filled = fill(&mut file);
-    drop(file);
-    if let Err(e) = filled {
-        let _ = std::fs::remove_file(&partial);
-        return Err(e);
-    }
-    std::fs::rename(&partial, path).map_err(|source| Error::Io { path: path.display().to_string(), source })
-}
-
-/// Measures the free surface at `positions` (x) on every frame of the 2D run in `dir`, as the
-/// case's gauges do at every step ([`crate::analysis::diagnostics::surface_height`]), and writes `path` in
-/// the columns of DIR/gauges.csv; returns the number of frames measured. For gauges placed after
-/// the run, e.g. along a beach to follow a wave's height.
-pub fn remeasure_gauges(dir: &Path, positions: &[f64], path: &Path) -> Result<usize> {
-    let case = case_of_run(dir)?;
-    if case.domain.dimension != 2 {
-        return Err(Error::case("domain.dimension", format!("{}: gauges are measured from the frames of 2D runs only", dir.display())));
-    }
-    if positions.is_empty() {
-        return Err(Error::case("--at", "give at least one position"));
-    }
-    if let Some(x) = positions.iter().find(|x| !(x.is_finite() && **x >= case.domain.min[0] && **x <= case.domain.max[0])) {
-        return Err(Error::case("--at", format!("{x} is not inside the domain along x ({} to {})", case.domain.min[0], case.domain.max[0])));
-    }
-    let l0 = case.particles.spacing;
-    let columns = gauge_columns(positions);
-    let mut rows = 0;
-    write_replacing(path, &columns.iter().map(String::as_str).collect::<Vec<_>>(), &[], |file| {
-        for_each_frame(&dir.join("particles.vtkhdf"), f64::INFINITY, |t, particles| {
-            rows += 1;
-            let row: Vec<f64> = std::iter::once(t).chain(surface_heights(particles, positions, l0)).collect();
-            Ok(file.write_row(&row)?)
-        })
-    })?;
-    Ok(rows)
-}
-
-/// Measures the breaking diagnostics of a run again from its frames, with this build's tracker
-/// (for runs made before the tracker changed), and replaces DIR/breaking.csv; returns the number
-/// of frames measured. The case is DIR/case.toml; it must be 2D with a wavemaker. The new file is
-/// written beside the old one and renamed over it, so a failure leaves the old one.
-pub fn remeasure_breaking(dir: &Path) -> Result<usize> {
-    let case = case_of_run(dir)?;
-    let Some(mut tracker) = breaking_tracker(&case) else {
-        return Err(Error::case(
-            "wavemaker",
-            format!("{}: the run has no wavemaker (or is not 2D), so no wave to measure", dir.join("case.toml").display()),
-        ));
-    };
-    let mut rows = 0;
-    write_replacing(&dir.join("breaking.csv"), &BreakingRow::COLUMNS, &BreakingRow::INTEGER_COLUMNS, |file| {
-        replay_breaking(&mut tracker, &dir.join("particles.vtkhdf"), f64::INFINITY, |row| {
-            rows += 1;
-            Ok(file.write_row(&row.values())?)
-        })
-    })?;
-    Ok(rows)
-}
-
-/// The breaking tracker of a case: 2D cases with a wavemaker have one (it follows the first).
-fn breaking_tracker(case: &Case) -> Option<BreakingTracker> {
-    let w = case.wavemaker.first().filter(|_| case.domain.dimension == 2)?;
-    Some(BreakingTracker::new(w.still_water_depth, w.wave_height, case.particles.spacing))
-}
-
 fn create_breaking_csv(path: &Path) -> Result<DiagnosticsCsv> {
     Ok(DiagnosticsCsv::create(path, &BreakingRow::COLUMNS, &BreakingRow::INTEGER_COLUMNS)?)
 }
 
-/// Every region of a case with several must give fluid particles of its own (a region wholly
-/// behind walls is a mistake even when another one fills). Each is built alone with the walls.
-fn every_region_fills<const D: usize>(case: &Case) -> Result<()> {
-    if case.fluid.region.len() < 2 {
-        return Ok(()); // Simulation::new reports a lone region that holds nothing.
-    }
-    for (n, region) in case.fluid.region.iter().enumerate() {
-        let mut alone = case.clone();
-        alone.fluid.region = vec![region.clone()];
-        if crate::setup::geometry::build::<D>(&alone).particles.fluid_count() == 0 {
-            return Err(Error::case(
-                format!("fluid.region[{n}]"),
-                "yields no fluid particle: all its lattice points are behind a wall or within half a spacing of one",
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// The still-water level of a wavemaker case is y = h0 (the bed at the paddle is at y = 0).
+/// Writes the breaking row of the current state when the run tracks a wave (2D).
 fn observe_breaking(simulation: &AnySimulation, breaking: &mut Option<(BreakingTracker, DiagnosticsCsv)>) -> Result<()> {
     if let (AnySimulation::D2(s), Some((tracker, file))) = (simulation, breaking) {
         file.write_row(&tracker.observe(s.time(), &s.particles).values())?;
     }
     Ok(())
-}
-
-/// The columns of a gauges file: the time, then the surface at each gauge position x.
-fn gauge_columns(positions: &[f64]) -> Vec<String> {
-    std::iter::once("time".to_string()).chain(positions.iter().map(|x| format!("surface_at_x={x}"))).collect()
-}
-
-/// The free surface at each gauge position ([`crate::analysis::diagnostics::surface_height`]).
-fn surface_heights<'a, const D: usize>(particles: &'a Particles<D>, positions: &'a [f64], l0: f64) -> impl Iterator<Item = f64> + 'a {
-    positions.iter().map(move |&x| crate::analysis::diagnostics::surface_height(particles, x, l0))
-}
-
-fn gauge_row(simulation: &AnySimulation) -> Vec<f64> {
-    std::iter::once(simulation.time()).chain(simulation.gauge_heights()).collect()
 }

@@ -5,6 +5,7 @@ use nalgebra::{SMatrix, Vector2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::error::{Error, Result};
 use crate::setup::case::{Case, Region, Side, Tank, Wall};
 use crate::model::neighbour::{CellGrid, NeighbourList};
 use crate::model::particles::{Kind, Particles, Vector};
@@ -71,6 +72,25 @@ pub fn build<const D: usize>(case: &Case) -> Built<D> {
         }
     }
     Built { particles, wall_of }
+}
+
+/// Every region of a case with several must give fluid particles of its own (a region wholly
+/// behind walls is a mistake even when another one fills). Each is built alone with the walls.
+pub fn every_region_fills<const D: usize>(case: &Case) -> Result<()> {
+    if case.fluid.region.len() < 2 {
+        return Ok(()); // Simulation::new reports a lone region that holds nothing.
+    }
+    for (n, region) in case.fluid.region.iter().enumerate() {
+        let mut alone = case.clone();
+        alone.fluid.region = vec![region.clone()];
+        if build::<D>(&alone).particles.fluid_count() == 0 {
+            return Err(Error::case(
+                format!("fluid.region[{n}]"),
+                "yields no fluid particle: all its lattice points are behind a wall or within half a spacing of one",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Whether the open end `end` of a polyline, whose segment leads to `next`, is a periodic seam:

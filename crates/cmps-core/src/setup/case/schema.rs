@@ -556,7 +556,7 @@ pub struct Output {
     #[serde(default = "default_interval")]
     pub interval: f64,
     /// x positions [m] of wave gauges: the free-surface height y there (see
-    /// `diagnostics::surface_height`) is written to DIR/gauges.csv every step, in columns
+    /// `analysis::gauges::surface_height`) is written to DIR/gauges.csv every step, in columns
     /// `surface_at_x=<x>`. Default: none.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub gauges: Vec<f64>,
