@@ -177,6 +177,8 @@ impl Validator {
         true
     }
 
+    /// Every check, table by table. The dimension comes first: the vectors of every table are
+    /// checked against it.
     fn validate(&mut self, case: &Case) {
         if case.schema_version != SCHEMA_VERSION {
             self.problem("schema_version", format!("must be {SCHEMA_VERSION}, got {}", case.schema_version));
@@ -186,8 +188,37 @@ impl Validator {
             self.problem("domain.dimension", format!("must be 2 or 3, got {d}"));
             return;
         }
+        self.particles(&case.particles);
+        let domain_ok = self.domain(case);
+        self.fluid(case, domain_ok);
+        self.walls(&case.wall);
+        self.wavemakers(case);
+        let radii_ok = self.method(case);
+        self.time(&case.time);
+        self.divergence(&case.divergence);
+        self.solver(&case.solver);
+        self.output(case, domain_ok);
         let l0 = case.particles.spacing;
-        self.positive("particles.spacing", l0);
+        if l0.is_finite() && l0 > 0.0 && radii_ok {
+            self.overlapping_regions(&case.fluid.region, l0);
+            let (available, source) = estimate::available_memory();
+            if let Some((key, message)) = estimate::too_large(&case.estimate_size(), available, source) {
+                self.problem(key, message);
+            }
+        }
+    }
+
+    /// `[particles]`.
+    fn particles(&mut self, particles: &ParticleSpacing) {
+        self.positive("particles.spacing", particles.spacing);
+    }
+
+    /// `[domain]`: its corners, and periodic axes whose period fits the lattice and the
+    /// method's radius. Returns whether the corners are valid (the other tables' checks of
+    /// "inside the domain" need them).
+    fn domain(&mut self, case: &Case) -> bool {
+        let d = self.dimension;
+        let l0 = case.particles.spacing;
         let domain_ok = self.vector("domain.min", &case.domain.min) & self.vector("domain.max", &case.domain.max);
         if domain_ok {
             for k in 0..d {
@@ -211,6 +242,14 @@ impl Validator {
                 }
             }
         }
+        domain_ok
+    }
+
+    /// `[fluid]` and its `[[fluid.region]]`s (their overlaps are checked last, with valid
+    /// spacing and radii).
+    fn fluid(&mut self, case: &Case, domain_ok: bool) {
+        let d = self.dimension;
+        let l0 = case.particles.spacing;
         let f = &case.fluid;
         self.positive("fluid.density", f.density);
         self.non_negative("fluid.kinematic_viscosity", f.kinematic_viscosity);
@@ -271,7 +310,12 @@ impl Validator {
                 }
             }
         }
-        for (n, wall) in case.wall.iter().enumerate() {
+    }
+
+    /// `[[wall]]`: each a polyline (2D) or a tank, with at least one wall layer.
+    fn walls(&mut self, walls: &[Wall]) {
+        let d = self.dimension;
+        for (n, wall) in walls.iter().enumerate() {
             let key = format!("wall[{n}]");
             match (&wall.polyline, &wall.tank) {
                 (Some(_), Some(_)) | (None, None) => self.problem(key.clone(), "give exactly one of `polyline` or `tank`"),
@@ -307,6 +351,11 @@ impl Validator {
                 self.vector(&format!("{key}.velocity"), v);
             }
         }
+    }
+
+    /// `[[wavemaker]]`: each moves a 2D polyline wall of the case, under gravity.
+    fn wavemakers(&mut self, case: &Case) {
+        let d = self.dimension;
         for (n, wavemaker) in case.wavemaker.iter().enumerate() {
             let key = format!("wavemaker[{n}]");
             self.positive(&format!("{key}.wave_height"), wavemaker.wave_height);
@@ -321,11 +370,10 @@ impl Validator {
                 self.problem(key.clone(), "a solitary-wave paddle needs gravity (its celerity is √(g(h + H)))");
             }
         }
-        for (n, x) in case.output.gauges.iter().enumerate() {
-            if !x.is_finite() || (domain_ok && (*x < case.domain.min[0] || *x > case.domain.max[0])) {
-                self.problem(format!("output.gauges[{n}]"), format!("{x} is not inside the domain along x"));
-            }
-        }
+    }
+
+    /// `[method]`. Returns whether the radii are valid (the size estimate needs them).
+    fn method(&mut self, case: &Case) -> bool {
         let m = &case.method;
         let radii = [("method.radius_number_density", m.radius_number_density), ("method.radius_laplacian", m.radius_laplacian)]
             .into_iter()
@@ -349,7 +397,11 @@ impl Validator {
         if !(0.0..=1.0).contains(&m.collision_restitution) {
             self.problem("method.collision_restitution", format!("must be in [0, 1], got {}", m.collision_restitution));
         }
-        let t = &case.time;
+        radii_ok
+    }
+
+    /// `[time]`.
+    fn time(&mut self, t: &Time) {
         self.non_negative("time.end", t.end);
         self.positive("time.courant", t.courant);
         self.positive("time.dt_max", t.dt_max);
@@ -361,25 +413,34 @@ impl Validator {
         }
         self.positive("time.diffusion_number", t.diffusion_number);
         self.non_negative("time.pressure_courant", t.pressure_courant);
-        let d = &case.divergence;
+    }
+
+    /// `[divergence]`.
+    fn divergence(&mut self, d: &Divergence) {
         if let Some(max_speed) = d.max_speed {
             self.positive("divergence.max_speed", max_speed);
         }
         self.positive("divergence.speed_factor", d.speed_factor);
         self.positive("divergence.pressure_energy_gain", d.pressure_energy_gain);
-        let s = &case.solver;
+    }
+
+    /// `[solver]`.
+    fn solver(&mut self, s: &Solver) {
         self.positive("solver.tolerance", s.tolerance);
         self.non_negative("solver.absolute_tolerance", s.absolute_tolerance);
         if s.max_iterations == 0 {
             self.problem("solver.max_iterations", "must be at least 1");
         }
-        self.positive("output.interval", case.output.interval);
-        self.non_negative("output.checkpoint_interval", case.output.checkpoint_interval);
-        if l0.is_finite() && l0 > 0.0 && radii_ok {
-            self.overlapping_regions(&case.fluid.region, l0);
-            let (available, source) = estimate::available_memory();
-            if let Some((key, message)) = estimate::too_large(&case.estimate_size(), available, source) {
-                self.problem(key, message);
+    }
+
+    /// `[output]`: the intervals, and gauges inside the domain along x.
+    fn output(&mut self, case: &Case, domain_ok: bool) {
+        let o = &case.output;
+        self.positive("output.interval", o.interval);
+        self.non_negative("output.checkpoint_interval", o.checkpoint_interval);
+        for (n, x) in o.gauges.iter().enumerate() {
+            if !x.is_finite() || (domain_ok && (*x < case.domain.min[0] || *x > case.domain.max[0])) {
+                self.problem(format!("output.gauges[{n}]"), format!("{x} is not inside the domain along x"));
             }
         }
     }
