@@ -1,6 +1,8 @@
 """cmps.Simulation: stepping, particle arrays, setting velocities, diagnostics and errors."""
 
+import ast
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -73,6 +75,27 @@ def test_diagnostics_keys_are_the_csv_columns(drop_case):
     assert all(isinstance(initial[k], int) for k in ("step", "fluid_particles", "cg_iterations"))
     sim.step()
     assert sim.diagnostics()["step"] == 1
+
+
+#: Python types of the stub's return annotations of StepReport's properties.
+STUB_TYPES = {"int": int, "float": float, "Tuple[float, ...]": tuple}
+
+
+def test_step_report_attributes_are_its_described_fields_and_the_stub_lists_them(drop_case):
+    report = cmps.Simulation(drop_case).step()
+    fields = cmps.StepReport.fields()
+    assert set(fields) <= set(dir(report))
+    stub = ast.parse((Path(cmps.__file__).parent / "__init__.pyi").read_text())
+    cls = next(n for n in stub.body if isinstance(n, ast.ClassDef) and n.name == "StepReport")
+    properties = [f for f in cls.body if isinstance(f, ast.FunctionDef) and any(
+        isinstance(d, ast.Name) and d.id == "property" for d in f.decorator_list)]
+    assert [p.name for p in properties] == list(fields)
+    for p in properties:
+        assert ast.get_docstring(p) == fields[p.name], p.name
+        value = getattr(report, p.name)
+        assert isinstance(value, STUB_TYPES[ast.unparse(p.returns)]), p.name
+    with pytest.raises(AttributeError):
+        report.momentum_x  # a column, not a field
 
 
 def test_run_until_and_to_the_end(dam_break_case):

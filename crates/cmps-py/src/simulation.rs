@@ -3,11 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
-use cmps_core::analysis::diagnostics::Diagnostics;
+use cmps_core::analysis::diagnostics::{Diagnostics, Value};
 use cmps_core::io::ParticleFile;
 use cmps_core::io::run::AnySimulation;
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyAttributeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyTuple};
 
@@ -269,7 +269,9 @@ fn diagnostics_dict<'py>(py: Python<'py>, row: &Diagnostics, dimension: usize) -
     Ok(dict)
 }
 
-/// What one step did: the diagnostics.csv row of the step (fields named like its columns).
+/// What one step did: the diagnostics.csv row of the step. Each field of the row is an
+/// attribute (integers as int, reals as float, vectors as tuples); `fields()` lists them with
+/// what each holds, and `to_dict()` gives the row by columns.
 #[pyclass(module = "cmps", name = "StepReport", frozen)]
 #[derive(Clone)]
 pub struct StepReport {
@@ -279,95 +281,33 @@ pub struct StepReport {
 
 #[pymethods]
 impl StepReport {
-    /// Step number (0 for the initial state).
-    #[getter]
-    fn step(&self) -> u64 {
-        self.row.step
+    /// A field of the row, by name (the attributes come from the core's one description of the
+    /// row, `Diagnostics::fields`, so they cannot drift from the CSV's columns).
+    fn __getattr__<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        let field = Diagnostics::field(name)
+            .ok_or_else(|| PyAttributeError::new_err(format!("'StepReport' object has no attribute '{name}'")))?;
+        Ok(match field.value(&self.row) {
+            Value::Integer(n) => n.into_pyobject(py)?.into_any(),
+            Value::Real(x) => x.into_pyobject(py)?.into_any(),
+            Value::Components(c) => PyTuple::new(py, c)?.into_any(),
+        })
     }
-    /// Simulated time after the step [s].
-    #[getter]
-    fn time(&self) -> f64 {
-        self.row.time
+
+    fn __dir__(slf: &Bound<'_, Self>) -> PyResult<Vec<String>> {
+        let mut names: Vec<String> = slf.get_type().dir()?.extract()?;
+        names.extend(Diagnostics::fields().iter().map(|f| f.name.to_string()));
+        Ok(names)
     }
-    /// Time step taken [s] (0 for the initial state).
-    #[getter]
-    fn dt(&self) -> f64 {
-        self.row.dt
-    }
-    /// Fluid particles in the domain.
-    #[getter]
-    fn fluid_particles(&self) -> usize {
-        self.row.fluid_particles
-    }
-    /// Fluid particles removed so far (left the domain).
-    #[getter]
-    fn removed_particles(&self) -> usize {
-        self.row.removed_particles
-    }
-    /// Linear momentum G = Σ mᵢuᵢ of the fluid [kg m/s], one entry per axis.
-    #[getter]
-    fn momentum<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        PyTuple::new(py, &self.row.momentum)
-    }
-    /// Angular momentum H = Σ rᵢ × mᵢuᵢ about the origin [kg m²/s]: (z,) in 2D, (x, y, z) in 3D.
-    #[getter]
-    fn angular_momentum<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
-        PyTuple::new(py, &self.row.angular_momentum)
-    }
-    /// Kinetic energy of the fluid [J].
-    #[getter]
-    fn kinetic_energy(&self) -> f64 {
-        self.row.kinetic_energy
-    }
-    /// Potential energy of the fluid, Σ −mᵢ g·rᵢ, zero at the origin [J].
-    #[getter]
-    fn potential_energy(&self) -> f64 {
-        self.row.potential_energy
-    }
-    /// Change of the fluid's kinetic + potential energy in the predictor (gravity, viscosity) [J].
-    #[getter]
-    fn energy_explicit(&self) -> f64 {
-        self.row.energy_budget.explicit
-    }
-    /// Change of the fluid's energy in the collision guard [J].
-    #[getter]
-    fn energy_collision(&self) -> f64 {
-        self.row.energy_budget.collision
-    }
-    /// Change of the fluid's energy in the pressure correction, moving walls' work included [J].
-    #[getter]
-    fn energy_pressure(&self) -> f64 {
-        self.row.energy_budget.pressure
-    }
-    /// Minus the energy of the fluid particles that left the domain in the step [J].
-    #[getter]
-    fn energy_removed(&self) -> f64 {
-        self.row.energy_budget.removed
-    }
-    /// Largest fluid speed [m/s].
-    #[getter]
-    fn max_speed(&self) -> f64 {
-        self.row.max_speed
-    }
-    /// Fluid particles on the free surface.
-    #[getter]
-    fn surface_particles(&self) -> usize {
-        self.row.surface_particles
-    }
-    /// Conjugate-gradient iterations of the pressure solve.
-    #[getter]
-    fn cg_iterations(&self) -> usize {
-        self.row.cg_iterations
-    }
-    /// Relative residual ‖Ap − b‖/‖b‖ the pressure solve reached.
-    #[getter]
-    fn cg_residual(&self) -> f64 {
-        self.row.cg_residual
-    }
-    /// Wall-clock seconds of the step.
-    #[getter]
-    fn wall_seconds(&self) -> f64 {
-        self.row.wall_seconds
+
+    /// The fields of a report, in the order of the columns of diagnostics.csv: a dict from
+    /// each attribute's name to what it holds.
+    #[staticmethod]
+    fn fields(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+        let dict = PyDict::new(py);
+        for field in Diagnostics::fields() {
+            dict.set_item(field.name, field.doc)?;
+        }
+        Ok(dict)
     }
 
     /// The report as a dict with the columns of diagnostics.csv as keys (as

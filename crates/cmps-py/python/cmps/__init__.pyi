@@ -77,7 +77,12 @@ class Case:
 
 @final
 class StepReport:
-    """What one step did: the diagnostics.csv row of the step (fields named like its columns)."""
+    """What one step did: the diagnostics.csv row of the step. Each field of the row is an
+    attribute (integers as int, reals as float, vectors as tuples); ``fields()`` lists them with
+    what each holds, and ``to_dict()`` gives the row by columns.
+
+    The properties below are the fields as ``fields()`` describes them (a test keeps the two
+    alike)."""
 
     @property
     def step(self) -> int:
@@ -133,6 +138,10 @@ class StepReport:
     @property
     def wall_seconds(self) -> float:
         """Wall-clock seconds of the step."""
+    @staticmethod
+    def fields() -> "dict[str, str]":
+        """The fields of a report, in the order of the columns of diagnostics.csv: a dict from
+        each attribute's name to what it holds."""
     def to_dict(self) -> "dict[str, Union[int, float]]":
         """The report as a dict with the columns of diagnostics.csv as keys."""
 
