@@ -3,6 +3,13 @@
 # since the validations run real simulations), and the Python bindings installed into .venv with
 # their pytest suite, which includes the VTK reader check of the output layout on the fixtures
 # written by cmps-core's vtk_fixture example.
+#
+# Everything is compiled once, first. Every cargo command here selects the whole workspace with
+# its dev-dependencies, and cmps-py asks for the features that brings (its Cargo.toml says which),
+# so the examples, maturin's build of the bindings and the comparison (given $CMPS_BIN) reuse what
+# `cargo test` compiled instead of compiling cmps-core and its dependencies again. The longest
+# validations then run in a second lane beside all the rest: they take the core that linking,
+# Python and one-thread runs leave idle. Each phase prints the seconds since the start.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 . "$root/scripts/setup.sh"
@@ -11,17 +18,44 @@ target="$(cargo metadata --format-version 1 --no-deps | python -c 'import json,s
 export CMPS_BIN="$target/release/cmps"
 export CMPS_VTK_FIXTURE="$target/release/examples/vtk_fixture"
 
-echo "== cargo test (release) =="
-cargo test --release --workspace --all-targets
-cargo test --release --workspace --doc
-# cargo test builds the examples as test harnesses; this links the vtk_fixture tool itself, with
-# the same features, so nothing else is compiled again.
+phase() { echo "== $1 (${SECONDS} s) =="; }
+
+phase "build (release): every target and the examples"
+cargo test --release --workspace --all-targets --no-run
+# cargo test builds the examples as test harnesses; this links the vtk_fixture tool itself.
 cargo build --release --workspace --examples
 
-echo "== Python bindings =="
+# The second lane: the slowest validations, each one simulation at its case's resolution. Its own
+# session, so that an early exit ends it (and its test binaries) with the script.
+slow=(solitary_wave hydrostatic)
+lane_log="$(mktemp)"
+setsid cargo test --release --workspace "${slow[@]/#/--test=}" > "$lane_log" 2>&1 &
+lane=$!
+trap '[ -n "$lane" ] && kill -- -"$lane" 2>/dev/null; rm -f "$lane_log"' EXIT
+
+phase "cargo test (release), all but ${slow[*]}"
+others=($(cargo metadata --format-version 1 --no-deps | python -c '
+import json, sys
+slow = set(sys.argv[1:])
+print(" ".join(sorted({t["name"] for p in json.load(sys.stdin)["packages"] for t in p["targets"]
+                       if "test" in t["kind"] and t["name"] not in slow})))' "${slow[@]}"))
+cargo test --release --workspace --lib --bins --examples --benches "${others[@]/#/--test=}"
+cargo test --release --workspace --doc
+
+# After the cargo commands: maturin's environment for pyo3 makes cargo rebuild pyo3 (and the
+# bindings) once, and would again for a cargo command after it.
+phase "Python bindings"
 python -m pip install --quiet ./crates/cmps-py
 python -c "import cmps; print('cmps', cmps.__version__)"
 python -m pytest -q tests/python
 
-echo "== Side-by-side benchmark against SPlisHSPlasH, tiny size (runs, not timed) =="
+phase "Side-by-side benchmark against SPlisHSPlasH, tiny size (runs, not timed)"
 python benches/compare/compare.py --tiny
+
+phase "cargo test (release): ${slow[*]} (the second lane)"
+status=0
+wait "$lane" || status=$?
+lane=""
+cat "$lane_log"
+phase "done"
+exit "$status"

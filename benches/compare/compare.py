@@ -9,6 +9,7 @@ particle-steps per second, and the ratios cmps / SPlisHSPlasH.
     python benches/compare/compare.py            # the full race (≈ 1 h on two cores)
     python benches/compare/compare.py --tiny     # coarse and short: what CI runs
 
+cmps is $CMPS_BIN when that is set, else built in release (`cargo build -p cmps-cli`).
 SPlisHSPlasH comes from PyPI (`pysplishsplash`, installed on first use into
 ~/.cache/cmps-compare/venv). If it cannot be installed or imported, the script says why and
 runs the cmps half alone: the exit status is non-zero only if a cmps run fails.
@@ -107,6 +108,15 @@ def target_dir():
 
 
 def build_cmps():
+    """The cmps binary: $CMPS_BIN when set (scripts/test.sh sets it to the binary it has just
+    built and tested, so the race does not build cmps-cli again with other features), else a
+    release build of cmps-cli."""
+    if os.environ.get("CMPS_BIN"):
+        binary = Path(os.environ["CMPS_BIN"])
+        if not binary.is_file():
+            sys.exit(f"CMPS_BIN={binary} does not exist")
+        print(f"== cmps: {binary} (CMPS_BIN) ==", flush=True)
+        return binary
     print("== building cmps (release) ==", flush=True)
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "cmps-cli"], cwd=ROOT, check=True)
     return target_dir() / "release" / "cmps"
