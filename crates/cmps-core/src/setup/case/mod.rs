@@ -177,8 +177,9 @@ impl Validator {
         true
     }
 
-    /// Every check, table by table. The dimension comes first: the vectors of every table are
-    /// checked against it.
+    /// Every check, table by table, in the order `cmps check` lists the problems. The dimension
+    /// comes first (every table's vectors are checked against it); the checks that span tables
+    /// (overlapping regions, the size estimate) come last, as they need a valid spacing and radii.
     fn validate(&mut self, case: &Case) {
         if case.schema_version != SCHEMA_VERSION {
             self.problem("schema_version", format!("must be {SCHEMA_VERSION}, got {}", case.schema_version));
@@ -208,7 +209,7 @@ impl Validator {
         }
     }
 
-    /// `[particles]`.
+    /// `[particles]`: the spacing l0, which sizes everything else.
     fn particles(&mut self, particles: &ParticleSpacing) {
         self.positive("particles.spacing", particles.spacing);
     }
@@ -400,7 +401,7 @@ impl Validator {
         radii_ok
     }
 
-    /// `[time]`.
+    /// `[time]`: the end, and the time step's bounds and stability factors.
     fn time(&mut self, t: &Time) {
         self.non_negative("time.end", t.end);
         self.positive("time.courant", t.courant);
@@ -415,7 +416,7 @@ impl Validator {
         self.non_negative("time.pressure_courant", t.pressure_courant);
     }
 
-    /// `[divergence]`.
+    /// `[divergence]`: the bounds past which a run is stopped as diverged.
     fn divergence(&mut self, d: &Divergence) {
         if let Some(max_speed) = d.max_speed {
             self.positive("divergence.max_speed", max_speed);
@@ -424,7 +425,7 @@ impl Validator {
         self.positive("divergence.pressure_energy_gain", d.pressure_energy_gain);
     }
 
-    /// `[solver]`.
+    /// `[solver]`: the pressure solve's tolerances and iteration cap.
     fn solver(&mut self, s: &Solver) {
         self.positive("solver.tolerance", s.tolerance);
         self.non_negative("solver.absolute_tolerance", s.absolute_tolerance);
