@@ -8,7 +8,6 @@ use crate::error::{Error, Result};
 use crate::io::{ExtraArray, ParticleFile};
 use crate::io::checkpoint::{self, Checkpoint};
 use crate::analysis::gauges::surface_heights;
-use crate::setup::geometry::every_region_fills;
 use crate::model::fields::{Column, FIELDS, Values};
 use crate::model::particles::Kind;
 use crate::scheme::Simulation;
@@ -32,12 +31,6 @@ macro_rules! each_dimension {
 impl AnySimulation {
     /// Builds the simulation of a case in the case's dimension.
     pub fn new(case: &Case) -> Result<Self> {
-        case.check()?;
-        match case.domain.dimension {
-            2 => every_region_fills::<2>(case)?,
-            3 => every_region_fills::<3>(case)?,
-            _ => {}
-        }
         match case.domain.dimension {
             2 => Ok(Self::D2(Simulation::new(case)?)),
             3 => Ok(Self::D3(Simulation::new(case)?)),

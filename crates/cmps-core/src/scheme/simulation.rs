@@ -74,7 +74,7 @@ impl<const D: usize> Simulation<D> {
         }
         let space = Space::new(vector(&case.domain.min), vector(&case.domain.max), periodic);
         let scheme = Scheme::new(case)?;
-        let geometry::Built { mut particles, wall_of } = geometry::build::<D>(case);
+        let geometry::Built { mut particles, wall_of } = geometry::initial_particles::<D>(case, &space)?;
         let g = case.fluid.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
         let wavemakers = case
             .wavemaker
@@ -84,18 +84,6 @@ impl<const D: usize> Simulation<D> {
                 (Wavemaker::from_case(w, g), moving)
             })
             .collect();
-        let keep: Vec<bool> = particles.position.iter_mut().map(|x| space.wrap(x)).collect();
-        let outside = keep.iter().filter(|k| !**k).count();
-        if outside > 0 {
-            let first = keep.iter().position(|k| !*k).unwrap_or(0);
-            return Err(Error::case(
-                "domain",
-                format!("{outside} initial particles (walls included) lie outside the domain box, e.g. at {:?}", particles.position[first].as_slice()),
-            ));
-        }
-        if particles.fluid_count() == 0 {
-            return Err(Error::case("fluid.region", "the regions hold no fluid particle (all behind walls or empty)"));
-        }
         let mut simulation = Self {
             case: case.clone(),
             space,

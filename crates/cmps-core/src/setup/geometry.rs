@@ -74,11 +74,32 @@ pub fn build<const D: usize>(case: &Case) -> Built<D> {
     Built { particles, wall_of }
 }
 
+/// The initial particles of a validated case, checked: every region gives fluid particles, every
+/// particle lies in the domain box (wrapped into it across periodic axes), and there is fluid.
+pub fn initial_particles<const D: usize>(case: &Case, space: &Space<D>) -> Result<Built<D>> {
+    every_region_fills::<D>(case)?;
+    let mut built = build::<D>(case);
+    let particles = &mut built.particles;
+    let keep: Vec<bool> = particles.position.iter_mut().map(|x| space.wrap(x)).collect();
+    let outside = keep.iter().filter(|k| !**k).count();
+    if outside > 0 {
+        let first = keep.iter().position(|k| !*k).unwrap_or(0);
+        return Err(Error::case(
+            "domain",
+            format!("{outside} initial particles (walls included) lie outside the domain box, e.g. at {:?}", particles.position[first].as_slice()),
+        ));
+    }
+    if particles.fluid_count() == 0 {
+        return Err(Error::case("fluid.region", "the regions hold no fluid particle (all behind walls or empty)"));
+    }
+    Ok(built)
+}
+
 /// Every region of a case with several must give fluid particles of its own (a region wholly
 /// behind walls is a mistake even when another one fills). Each is built alone with the walls.
-pub fn every_region_fills<const D: usize>(case: &Case) -> Result<()> {
+fn every_region_fills<const D: usize>(case: &Case) -> Result<()> {
     if case.fluid.region.len() < 2 {
-        return Ok(()); // Simulation::new reports a lone region that holds nothing.
+        return Ok(()); // initial_particles reports a lone region that holds nothing.
     }
     for (n, region) in case.fluid.region.iter().enumerate() {
         let mut alone = case.clone();
