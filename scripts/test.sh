@@ -25,9 +25,10 @@ cargo test --release --workspace --all-targets --no-run
 # cargo test builds the examples as test harnesses; this links the vtk_fixture tool itself.
 cargo build --release --workspace --examples
 
-# The second lane: the slowest validations, each one simulation at its case's resolution. Its own
-# session, so that an early exit ends it (and its test binaries) with the script.
-slow=(solitary_wave hydrostatic)
+# The second lane: the slowest validations (together about half of the test time), each a few
+# simulations at its case's resolution. Its own session, so that an early exit ends it (and its
+# test binaries) with the script.
+slow=(solitary_wave hydrostatic dam_break)
 lane_log="$(mktemp)"
 setsid cargo test --release --workspace "${slow[@]/#/--test=}" > "$lane_log" 2>&1 &
 lane=$!
