@@ -81,7 +81,11 @@ pub fn viscosities<const D: usize>() -> Vec<Entry<dyn Viscosity<D>>> {
 
 /// The PPE sources: `method.source`.
 pub fn sources<const D: usize>() -> Vec<Entry<dyn PpeSource<D>>> {
-    vec![Entry::of::<StandardSource, D>(|o| Box::new(o)), Entry::of::<HigherOrderSource, D>(|o| Box::new(o))]
+    vec![
+        Entry::of::<StandardSource, D>(|o| Box::new(o)),
+        Entry::of::<HigherOrderSource, D>(|o| Box::new(o)),
+        Entry::of::<super::operators::mixed_source::MixedSource, D>(|o| Box::new(o)),
+    ]
 }
 
 /// The collision stages: `method.collision`.

@@ -10,6 +10,7 @@
 pub mod cmps;
 pub mod collision;
 pub mod higher_order_source;
+pub mod mixed_source;
 pub mod mps;
 pub mod sbv;
 pub mod stiffness;

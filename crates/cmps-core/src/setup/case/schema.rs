@@ -253,7 +253,8 @@ pub struct Method {
     #[serde(default = "default_viscosity_name")]
     pub viscosity: String,
     /// The source of the PPE: "standard", γ(ρ/Δt²)(n* − n0)/n0 (the MPS textbook), or
-    /// "higher-order" (HS, Khayyer & Gotoh 2009: the rate of change of n). Default "standard".
+    /// "higher-order" (HS, Khayyer & Gotoh 2009: the rate of change of n), or "mixed" (HS plus
+    /// `mixed_relaxation` × the standard source). Default "standard".
     #[serde(default = "default_source")]
     pub source: String,
     /// The stage after the predictor for particles that come too close: "guard" (the MPS
