@@ -29,7 +29,7 @@ impl<T: ?Sized + 'static> Entry<T> {
     fn of<O: Operator + 'static, const D: usize>(boxed: fn(O) -> Box<T>) -> Self {
         Entry {
             name: O::NAME,
-            defaults: || toml::Table::try_from(O::Parameters::default()).unwrap_or_default(),
+            defaults: defaults_of::<O>,
             problems: |parameters| match parse::<O::Parameters>(parameters, &defaults_of::<O>()) {
                 Ok(p) => O::problems(&p).into_iter().map(|(key, message)| (key.to_string(), message)).collect(),
                 Err(problem) => vec![problem],

@@ -9,17 +9,15 @@
 //! source of Tanaka & Masunaga (2010, J. Comput. Phys. 229, 4279–4290); here the rate term is
 //! HS's Dn/Dt, whose discretisation follows the number density itself.
 
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{Context, HigherOrderSource, NoParameters, Operator, PpeSource, SourceInput};
+use super::{Context, HigherOrderSource, NoParameters, Operator, PpeSource, SourceInput, StandardSource};
 
 /// HS plus γ_m times the standard source.
 pub struct MixedSource {
     rate: HigherOrderSource,
-    /// γ_m ρ/n0, the deviation term's coefficient before 1/Δt².
-    deviation: f64,
-    n0: f64,
+    /// The standard source with relaxation γ_m.
+    deviation: StandardSource,
 }
 
 /// The parameters of [`MixedSource`].
@@ -41,8 +39,8 @@ impl Operator for MixedSource {
     type Parameters = MixedSourceParameters;
 
     fn new<const D: usize>(parameters: Self::Parameters, context: &Context) -> Self {
-        let n0 = context.references.number_density.n0;
-        Self { rate: HigherOrderSource::new::<D>(NoParameters {}, context), deviation: parameters.mixed_relaxation * context.density / n0, n0 }
+        let deviation = StandardSource { relaxation: parameters.mixed_relaxation, n0: context.references.number_density.n0, density: context.density };
+        Self { rate: HigherOrderSource::new::<D>(NoParameters {}, context), deviation }
     }
 
     fn problems(parameters: &Self::Parameters) -> Vec<(&'static str, String)> {
@@ -54,8 +52,7 @@ impl Operator for MixedSource {
 impl<const D: usize> PpeSource<D> for MixedSource {
     fn source(&mut self, input: &SourceInput<'_, D>, out: &mut [f64]) {
         self.rate.source(input, out);
-        let (scale, n0) = (self.deviation / (input.dt * input.dt), self.n0);
-        out.par_iter_mut().zip(input.n_star.par_iter()).for_each(|(b, n)| *b += scale * (n - n0));
+        self.deviation.add_to(input.n_star, input.dt, out);
     }
 
     fn radius(&self) -> f64 {

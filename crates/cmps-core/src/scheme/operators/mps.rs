@@ -145,10 +145,22 @@ impl Operator for StandardSource {
     }
 }
 
+impl StandardSource {
+    /// Adds bᵢ to `out` (the share of a mixed source, [`super::mixed_source`]).
+    pub fn add_to(&self, n_star: &[f64], dt: f64, out: &mut [f64]) {
+        let (scale, n0) = (self.scale(dt), self.n0);
+        out.par_iter_mut().zip(n_star.par_iter()).for_each(|(b, n)| *b += scale * (n - n0));
+    }
+
+    /// γρ/(Δt² n0).
+    fn scale(&self, dt: f64) -> f64 {
+        self.relaxation * self.density / (dt * dt * self.n0)
+    }
+}
+
 impl<const D: usize> PpeSource<D> for StandardSource {
     fn source(&mut self, input: &SourceInput<'_, D>, out: &mut [f64]) {
-        let (n0, dt) = (self.n0, input.dt);
-        let scale = self.relaxation * self.density / (dt * dt * n0);
+        let (scale, n0) = (self.scale(input.dt), self.n0);
         out.par_iter_mut().zip(input.n_star.par_iter()).for_each(|(b, n)| *b = scale * (n - n0));
     }
 }
