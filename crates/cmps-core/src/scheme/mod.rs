@@ -57,7 +57,7 @@ impl<const D: usize> Scheme<D> {
             laplacian: LatticeReference::on_lattice::<D>(l0, m.radius_laplacian * l0),
         };
         let laplacian = LaplacianWeight::on_lattice::<D>(m.laplacian, l0, &references.laplacian);
-        let context = Context { l0, references, laplacian, density: case.fluid.density, kinematic_viscosity: case.fluid.kinematic_viscosity };
+        let context = Context { l0, references, laplacian, density: case.fluid.density, kinematic_viscosity: case.fluid.kinematic_viscosity, wall_repulsion: m.wall_repulsion };
         fn chosen<'a, T: ?Sized>(entries: &'a [Entry<T>], key: &str, name: &str) -> Result<&'a Entry<T>> {
             registry::find(entries, name).ok_or_else(|| Error::case(format!("method.{key}"), format!("unknown variant `{name}`")))
         }

@@ -29,8 +29,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{minimum_pressure, Context, Operator, PressureGradient, Stencil};
-use crate::model::particles::Vector;
+use super::wall_normal::wall_pair;
+use super::{minimum_pressure, Context, Operator, PressureGradient, Stencil, WallNormals, WallRepulsion};
+use crate::model::particles::{Kind, Vector};
 use crate::model::weight::{w, LatticeReference};
 
 /// The reference pressure of the CMPS pair term.
@@ -68,6 +69,9 @@ pub struct Cmps {
     lattice: LatticeReference,
     /// p̂ (eq 7) at the last evaluation.
     p_hat: Vec<f64>,
+    /// The walls' normals, with `wall_repulsion = "normal"` ([`WallRepulsion`]): pairs with a
+    /// wall are not pairs of the fluid's momentum balance, so they need not be antisymmetric.
+    normals: Option<WallNormals>,
 }
 
 impl Operator for Cmps {
@@ -75,14 +79,19 @@ impl Operator for Cmps {
     type Parameters = CmpsParameters;
 
     fn new<const D: usize>(parameters: CmpsParameters, context: &Context) -> Self {
-        Self::at(parameters.cmps_reference, context.references.gradient)
+        Self::with_walls(parameters.cmps_reference, context.references.gradient, context.wall_repulsion)
     }
 }
 
 impl Cmps {
     /// Eq 25 with `reference`, at the radius of `lattice`.
     pub fn at(reference: CmpsReference, lattice: LatticeReference) -> Self {
-        Self { reference, lattice, p_hat: Vec::new() }
+        Self::with_walls(reference, lattice, WallRepulsion::Radial)
+    }
+
+    /// Eq 25 with `reference`, at the radius of `lattice`, with the walls pushing as `walls` says.
+    pub fn with_walls(reference: CmpsReference, lattice: LatticeReference, walls: WallRepulsion) -> Self {
+        Self { reference, lattice, p_hat: Vec::new(), normals: (walls == WallRepulsion::Normal).then(WallNormals::default) }
     }
 }
 
@@ -107,12 +116,22 @@ impl<const D: usize> PressureGradient<D> for Cmps {
         let r_e = self.lattice.r_e;
         self.p_hat.resize(stencil.len(), 0.0);
         minimum_pressure(stencil, pressure, r_e, &mut self.p_hat);
-        let (p_hat, zero) = (&self.p_hat, self.reference == CmpsReference::Zero);
+        if let Some(normals) = &mut self.normals {
+            normals.update(stencil);
+        }
+        let (p_hat, zero, normals) = (&self.p_hat, self.reference == CmpsReference::Zero, &self.normals);
         let stiffness = super::fluid_maximum(stencil, |i| if zero { 2.0 * p_hat[i] } else { 2.0 * (pressure[i] - p_hat[i]) });
         let reference_of = |i: usize| if zero { 0.0 } else { p_hat[i] };
         stencil.sum_over_fluid(D as f64 / self.lattice.n0, out, |i, j, grad: &mut Vector<D>| {
             let r_ij = stencil.r_ij(i, j);
-            *grad += r_ij * pair_term(pressure[i], pressure[j], reference_of(i), reference_of(j), r_ij.norm_squared(), r_e);
+            let r2 = r_ij.norm_squared();
+            let term = pair_term(pressure[i], pressure[j], reference_of(i), reference_of(j), r2, r_e);
+            match normals {
+                Some(normals) if stencil.kind[j] != Kind::Fluid => {
+                    *grad += wall_pair(&r_ij, &normals.of::<D>(j), term, pair_term(pressure[j], -pressure[i], 0.0, 0.0, r2, r_e))
+                }
+                _ => *grad += r_ij * term,
+            }
         });
         stiffness
     }

@@ -42,7 +42,8 @@ use nalgebra::SMatrix;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{minimum_pressure, Context, Operator, PressureGradient, Stencil};
+use super::wall_normal::wall_pair;
+use super::{minimum_pressure, Context, Operator, PressureGradient, Stencil, WallNormals, WallRepulsion};
 use crate::model::particles::{Kind, Vector};
 use crate::model::weight::{w, LatticeReference};
 
@@ -80,6 +81,8 @@ pub struct Corrected {
     reference: LatticeReference,
     /// p̂ (eq 7) at the last evaluation.
     p_hat: Vec<f64>,
+    /// The walls' normals, with `wall_repulsion = "normal"` ([`WallRepulsion`]).
+    normals: Option<WallNormals>,
 }
 
 impl Operator for Corrected {
@@ -87,14 +90,20 @@ impl Operator for Corrected {
     type Parameters = CorrectedParameters;
 
     fn new<const D: usize>(parameters: CorrectedParameters, context: &Context) -> Self {
-        Self::at(parameters.gc_pair, context.references.gradient)
+        Self::with_walls(parameters.gc_pair, context.references.gradient, context.wall_repulsion)
     }
 }
 
 impl Corrected {
     /// GC with the pair term `pair` at the radius of `reference`.
     pub fn at(pair: GcPair, reference: LatticeReference) -> Self {
-        Self { pair, reference, p_hat: Vec::new() }
+        Self::with_walls(pair, reference, WallRepulsion::Radial)
+    }
+
+    /// GC with the pair term `pair` at the radius of `reference`, with the walls pushing as
+    /// `walls` says.
+    pub fn with_walls(pair: GcPair, reference: LatticeReference, walls: WallRepulsion) -> Self {
+        Self { pair, reference, p_hat: Vec::new(), normals: (walls == WallRepulsion::Normal).then(WallNormals::default) }
     }
 }
 
@@ -105,7 +114,10 @@ impl<const D: usize> PressureGradient<D> for Corrected {
         let (r_e, n0) = (self.reference.r_e, self.reference.n0);
         self.p_hat.resize(stencil.len(), 0.0);
         minimum_pressure(stencil, pressure, r_e, &mut self.p_hat);
-        let (p_hat, pair) = (&self.p_hat, self.pair);
+        if let Some(normals) = &mut self.normals {
+            normals.update(stencil);
+        }
+        let (p_hat, pair, normals) = (&self.p_hat, self.pair, &self.normals);
         let stiffness = match pair {
             GcPair::Difference => 0.0,
             GcPair::Sum => super::fluid_maximum(stencil, |i| 2.0 * p_hat[i]),
@@ -128,7 +140,12 @@ impl<const D: usize> PressureGradient<D> for Corrected {
                         GcPair::Sum => pressure[i] + pressure[j],
                         GcPair::NeighbourMinimum => pressure[j] - p_hat[i],
                     };
-                    *grad += r_ij * (term * w_ij / r2);
+                    match normals {
+                        Some(normals) if stencil.kind[j] != Kind::Fluid => {
+                            *grad += wall_pair(&r_ij, &normals.of::<D>(j), term * w_ij / r2, (pressure[j] - pressure[i]) * w_ij / r2)
+                        }
+                        _ => *grad += r_ij * (term * w_ij / r2),
+                    }
                     moment += r_ij * r_ij.transpose() * (w_ij / r2);
                 }
             }

@@ -83,7 +83,7 @@ mod tests {
 
     fn context(reference: LatticeReference) -> Context {
         let references = References { number_density: reference, gradient: reference, laplacian: reference };
-        Context { l0: 0.1, references, laplacian: crate::model::weight::LaplacianWeight::standard::<2>(&reference), density: 1000.0, kinematic_viscosity: 0.0 }
+        Context { l0: 0.1, references, laplacian: crate::model::weight::LaplacianWeight::standard::<2>(&reference), density: 1000.0, kinematic_viscosity: 0.0, wall_repulsion: Default::default() }
     }
 
     /// On a lattice moving rigidly or at rest the source is zero (HS's rate is zero and so is

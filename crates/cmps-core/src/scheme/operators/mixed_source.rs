@@ -91,7 +91,7 @@ mod tests {
         let mut n_star = vec![0.0; 225];
         number_density(&stencil, reference.r_e, &mut n_star);
         let references = References { number_density: reference, gradient: reference, laplacian: reference };
-        let context = Context { l0, references, laplacian: crate::model::weight::LaplacianWeight::standard::<2>(&reference), density: 1000.0, kinematic_viscosity: 0.0 };
+        let context = Context { l0, references, laplacian: crate::model::weight::LaplacianWeight::standard::<2>(&reference), density: 1000.0, kinematic_viscosity: 0.0, wall_repulsion: Default::default() };
         let input = SourceInput { stencil: &stencil, n_star: &n_star, velocity: &velocity, dt: 1e-3 };
         let gamma_m = 0.03;
         let run = |source: &mut dyn PpeSource<2>| {

@@ -18,6 +18,7 @@ pub mod mps;
 pub mod sbv;
 pub mod shifting;
 pub mod stiffness;
+pub mod wall_normal;
 
 use std::ops::MulAssign;
 
@@ -39,6 +40,7 @@ pub use higher_order_source::HigherOrderSource;
 pub use mps::{Laplacian, Mps, StandardSource};
 pub use sbv::StrainBased;
 pub use shifting::{FickianShifting, NoShifting, ShiftInput, Shifting};
+pub use wall_normal::{WallNormals, WallRepulsion};
 
 /// Positions, kinds and neighbours at one instant.
 #[derive(Clone, Copy)]
@@ -113,6 +115,8 @@ pub struct Context {
     pub density: f64,
     /// ν [m²/s].
     pub kinematic_viscosity: f64,
+    /// How wall and dummy neighbours push in the pressure gradient (`method.wall_repulsion`).
+    pub wall_repulsion: WallRepulsion,
 }
 
 /// Lattice reference values of the three radii.

@@ -4,16 +4,20 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{minimum_pressure, Context, NoParameters, Operator, PpeSource, PressureGradient, SourceInput, Stencil, Viscosity};
+use super::wall_normal::wall_pair;
+use super::{minimum_pressure, Context, NoParameters, Operator, PpeSource, PressureGradient, SourceInput, Stencil, Viscosity, WallNormals, WallRepulsion};
 use crate::model::particles::{Kind, Vector};
 use crate::model::weight::{w, LaplacianWeight, LatticeReference};
 
 /// Eq 6: ⟨∇p⟩ᵢ = (d/n0) Σⱼ (pⱼ − p̂ᵢ) r_ij/|r_ij|² w(|r_ij|), over non-dummy neighbours.
-/// Not antisymmetric in (i, j), so it does not conserve momentum (paper section 3).
+/// Not antisymmetric in (i, j), so it does not conserve momentum (paper section 3). Wall
+/// neighbours push along r_ij or along the wall's normal ([`WallRepulsion`]).
 pub struct Mps {
     reference: LatticeReference,
     /// p̂ (eq 7) at the last evaluation.
     p_hat: Vec<f64>,
+    /// The walls' normals, with `wall_repulsion = "normal"`.
+    normals: Option<WallNormals>,
 }
 
 impl Operator for Mps {
@@ -21,14 +25,19 @@ impl Operator for Mps {
     type Parameters = NoParameters;
 
     fn new<const D: usize>(_: NoParameters, context: &Context) -> Self {
-        Self::at(context.references.gradient)
+        Self::with_walls(context.references.gradient, context.wall_repulsion)
     }
 }
 
 impl Mps {
     /// Eq 6 at the radius of `reference`.
     pub fn at(reference: LatticeReference) -> Self {
-        Self { reference, p_hat: Vec::new() }
+        Self::with_walls(reference, WallRepulsion::Radial)
+    }
+
+    /// Eq 6 at the radius of `reference`, with the walls pushing as `walls` says.
+    pub fn with_walls(reference: LatticeReference, walls: WallRepulsion) -> Self {
+        Self { reference, p_hat: Vec::new(), normals: (walls == WallRepulsion::Normal).then(WallNormals::default) }
     }
 }
 
@@ -38,7 +47,10 @@ impl<const D: usize> PressureGradient<D> for Mps {
         let r_e = self.reference.r_e;
         self.p_hat.resize(stencil.len(), 0.0);
         minimum_pressure(stencil, pressure, r_e, &mut self.p_hat);
-        let p_hat = &self.p_hat;
+        if let Some(normals) = &mut self.normals {
+            normals.update(stencil);
+        }
+        let (p_hat, normals) = (&self.p_hat, &self.normals);
         let stiffness = super::fluid_maximum(stencil, |i| pressure[i] - p_hat[i]);
         stencil.sum_over_fluid(D as f64 / self.reference.n0, out, |i, j, grad: &mut Vector<D>| {
             if stencil.kind[j] == Kind::Dummy {
@@ -48,7 +60,13 @@ impl<const D: usize> PressureGradient<D> for Mps {
             let r2 = r_ij.norm_squared();
             let w_ij = w(r2.sqrt(), r_e);
             if w_ij > 0.0 {
-                *grad += r_ij * ((pressure[j] - p_hat[i]) * w_ij / r2);
+                let term = (pressure[j] - p_hat[i]) * w_ij / r2;
+                match normals {
+                    Some(normals) if stencil.kind[j] != Kind::Fluid => {
+                        *grad += wall_pair(&r_ij, &normals.of::<D>(j), term, (pressure[j] - pressure[i]) * w_ij / r2)
+                    }
+                    _ => *grad += r_ij * term,
+                }
             }
         });
         stiffness

@@ -188,7 +188,7 @@ mod tests {
     fn shifting() -> FickianShifting {
         let reference = LatticeReference::on_lattice::<2>(L0, 2.1 * L0);
         let references = References { number_density: reference, gradient: reference, laplacian: reference };
-        let context = Context { l0: L0, references, laplacian: crate::model::weight::LaplacianWeight::standard::<2>(&reference), density: 1000.0, kinematic_viscosity: 0.0 };
+        let context = Context { l0: L0, references, laplacian: crate::model::weight::LaplacianWeight::standard::<2>(&reference), density: 1000.0, kinematic_viscosity: 0.0, wall_repulsion: Default::default() };
         FickianShifting::new::<2>(FickianShiftingParameters::default(), &context)
     }
 

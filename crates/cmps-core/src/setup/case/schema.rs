@@ -330,6 +330,13 @@ pub struct Method {
     /// Set negative pressures to zero after the solve. Default true (the MPS textbook).
     #[serde(default = "default_true")]
     pub clamp_negative_pressure: bool,
+    /// How wall and dummy neighbours push on fluid particles in the pressure gradient:
+    /// "radial" (the pair term along r_ij, as between fluid particles: the MPS textbook) or
+    /// "normal" (the pair term's repulsion along the wall's normal, only the difference
+    /// pⱼ − pᵢ along the wall, so the wall lattice is no egg crate that brakes the flow along
+    /// it; `crate::scheme::operators::wall_normal`). Default "radial".
+    #[serde(default)]
+    pub wall_repulsion: crate::scheme::operators::WallRepulsion,
     /// The chosen operators' own parameters, by key (checked by the operators' registry).
     #[serde(flatten)]
     pub parameters: toml::Table,
@@ -350,6 +357,7 @@ impl Default for Method {
             surface_threshold: default_surface_threshold(),
             compressibility: default_compressibility(),
             clamp_negative_pressure: true,
+            wall_repulsion: Default::default(),
             parameters: toml::Table::new(),
         }
     }
