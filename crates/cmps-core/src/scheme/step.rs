@@ -33,8 +33,9 @@ const RETRY_MARGIN: f64 = 0.8;
 
 impl<const D: usize> Simulation<D> {
     /// The next time step: Courant, pressure Courant (of the last step's stiffness pressure),
-    /// diffusion and `dt_max` limits, clipped to end at `time.end`.
-    fn time_step(&self) -> Result<f64> {
+    /// diffusion (of `nu`, the viscosity the explicit terms applied) and `dt_max` limits,
+    /// clipped to end at `time.end`.
+    fn time_step(&self, nu: f64) -> Result<f64> {
         let t = &self.scheme.time;
         // Every particle that moves counts, walls too (a wavemaker must not jump a spacing).
         let (max_speed, particle) = diagnostics::max_speed(&self.particles, |_| true);
@@ -43,7 +44,6 @@ impl<const D: usize> Simulation<D> {
             dt = dt.min(t.courant * self.l0 / max_speed);
         }
         dt = dt.min(pressure_courant_step(t.pressure_courant, self.l0, self.density, self.stiffness_pressure));
-        let nu = self.scheme.viscosity.diffusivity();
         if nu > 0.0 {
             dt = dt.min(t.diffusion_number * self.l0 * self.l0 / nu);
         }
@@ -72,7 +72,9 @@ impl<const D: usize> Simulation<D> {
     /// pressure Courant limit ([`operators::stiffness`]); then the divergence checks.
     fn step_on_pool(&mut self) -> Result<&Diagnostics> {
         let started = Instant::now();
-        let mut dt = self.time_step()?;
+        // Stages 1–2 come before Δt, whose diffusion limit needs the state's eddy viscosity.
+        let nu = self.explicit_terms();
+        let mut dt = self.time_step(nu)?;
         self.scratch.start.clone_from(&self.particles);
         for count in 1..=STEP_ATTEMPTS {
             let mut attempt = self.advance(dt)?;
@@ -85,6 +87,8 @@ impl<const D: usize> Simulation<D> {
             }
             std::mem::swap(&mut self.particles, &mut self.scratch.start);
             self.scratch.start.clone_from(&self.particles);
+            // The explicit terms of rⁿ, uⁿ stand; the collision stage reads the neighbours at rⁿ.
+            self.neighbours_at_start();
             dt = RETRY_MARGIN * attempt.limit;
             let (max_speed, particle) = diagnostics::max_speed(&self.particles, |_| true);
             self.check_time_step(dt, max_speed, particle)?;
@@ -92,13 +96,29 @@ impl<const D: usize> Simulation<D> {
         unreachable!("the last attempt is always taken")
     }
 
-    /// Stages 1–11 over Δt.
+    /// Stage 1, the neighbours at rⁿ.
+    fn neighbours_at_start(&mut self) {
+        let Self { particles: p, scratch: s, space, scheme, .. } = self;
+        s.grid.rebuild(&p.position, space, scheme.cutoff);
+        s.neighbours.rebuild(&p.position, space, &s.grid, scheme.cutoff);
+    }
+
+    /// Stages 1–2: the neighbours at rⁿ and the viscous acceleration ν⟨∇²u⟩ (eq 4, or eqs 27–30
+    /// with the SPS eddy viscosity); returns the largest viscosity applied, which limits Δt.
+    fn explicit_terms(&mut self) -> f64 {
+        self.neighbours_at_start();
+        let Self { particles: p, scratch: s, space, scheme, .. } = self;
+        s.acceleration.resize(p.len(), Vector::<D>::zeros());
+        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
+        scheme.viscosity.acceleration(&stencil, &p.velocity, &mut s.acceleration)
+    }
+
+    /// Stages 3–11 over Δt, from the explicit terms and the neighbours at rⁿ.
     fn advance(&mut self, dt: f64) -> Result<Attempt> {
         let n = self.particles.len();
         let potential_gravity = self.potential_gravity();
         let Self { particles: p, scratch: s, space, scheme, .. } = self;
         let cutoff = scheme.cutoff;
-        s.acceleration.resize(n, Vector::<D>::zeros());
         s.velocity_change.resize(n, Vector::<D>::zeros());
         // The fluid's mechanical energy, marked after each stage for the energy budget.
         let (mass, gravity, density) = (self.mass, self.gravity, self.density);
@@ -106,14 +126,7 @@ impl<const D: usize> Simulation<D> {
         let mut budget = EnergyBudget::default();
         let mut mark = energy(p);
 
-        // 1. Neighbours at rⁿ.
-        s.grid.rebuild(&p.position, space, cutoff);
-        s.neighbours.rebuild(&p.position, space, &s.grid, cutoff);
-        // 2. Explicit terms: a = g + ν⟨∇²u⟩ (eq 4, or eqs 27–30).
-        {
-            let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
-            scheme.viscosity.acceleration(&stencil, &p.velocity, &mut s.acceleration);
-        }
+        // 1–2. Neighbours at rⁿ and a = g + ν⟨∇²u⟩: [`Self::explicit_terms`], before Δt.
         // Wavemakers: the wall velocity that carries the paddle exactly to ξ(t + Δt).
         for (wavemaker, moving) in &self.wavemakers {
             let speed = wavemaker.displacement(self.time, self.time + dt) / dt;
@@ -244,3 +257,42 @@ fn since(mark: &mut f64, now: f64) -> f64 {
     change
 }
 
+
+#[cfg(test)]
+mod tests {
+    use crate::scheme::Simulation;
+    use crate::setup::case::Case;
+
+    /// Relative round-off of Δt = D l0²/(ν + max ν_t), ν_t from the corrected gradient of a
+    /// linear field (exact to a few ulp).
+    const ROUND_OFF: f64 = 1e-12;
+
+    /// A block of fluid in simple shear u = (γ̇ y, 0) without gravity or walls, its Δt limited
+    /// by diffusion (`time.diffusion_number` small), with the strain-based viscosity at C_s.
+    fn first_step(smagorinsky_constant: f64) -> (f64, f64) {
+        let (l0, shear, nu, diffusion) = (0.01, 5.0, 1.0e-6, 1.0e-4);
+        let text = cmps_test_support::CaseToml::new(&[-0.5, -0.5], &[0.5, 0.5], l0, 1.0)
+            .fluid_box(&[-0.1, -0.1], &[0.1, 0.1])
+            .set("fluid.region.velocity_gradient", format!("[[0.0, {shear}], [0.0, 0.0]]"))
+            .set("fluid.gravity", "[0.0, 0.0]")
+            .set("fluid.kinematic_viscosity", nu)
+            .set("method.viscosity", "\"strain-based\"")
+            .set("method.smagorinsky_constant", smagorinsky_constant)
+            .set("time.diffusion_number", diffusion);
+        let case = Case::from_toml_str(&text.to_string()).unwrap();
+        let mut simulation = Simulation::<2>::new(&case).unwrap();
+        let dt = simulation.step().unwrap().dt;
+        (dt, diffusion * l0 * l0 / (nu + (smagorinsky_constant * l0).powi(2) * shear))
+    }
+
+    /// The diffusion limit of the first step sees ν + max ν_t of the initial state, ν_t =
+    /// (C_s l0)² γ̇ (Δt = 4.8e-4 s); without the model it sees ν alone, and `time.dt_max` binds
+    /// (1e-3 s).
+    #[test]
+    fn the_diffusion_limit_sees_the_eddy_viscosity() {
+        let (dt, expected) = first_step(0.2);
+        assert!((dt / expected - 1.0).abs() < ROUND_OFF, "Δt = {dt:e} s, expected D l0²/(ν + (C_s l0)² γ̇) = {expected:e} s");
+        let (laminar, expected) = first_step(0.0);
+        assert!(laminar > 2.0 * dt && laminar <= expected * (1.0 + ROUND_OFF), "laminar Δt = {laminar:e} s, eddy {dt:e} s, diffusion limit of ν {expected:e} s");
+    }
+}

@@ -148,8 +148,8 @@ impl<const D: usize> PressureGradient<D> for Corrected {
 
 /// A⁻¹ g for the normalised moment matrix A = (d/n0) M, or g itself where A's smallest
 /// eigenvalue is under [`MIN_EIGENVALUE`] — that is, where A − MIN_EIGENVALUE·I has no Cholesky
-/// factor.
-fn correct<const D: usize>(a: &SMatrix<f64, D, D>, g: &Vector<D>) -> Vector<D> {
+/// factor. `g` is one gradient (C = 1) or one per column (the velocity's, [`super::sps`]).
+pub(super) fn correct<const D: usize, const C: usize>(a: &SMatrix<f64, D, D>, g: &SMatrix<f64, D, C>) -> SMatrix<f64, D, C> {
     let shifted = a - SMatrix::<f64, D, D>::identity() * MIN_EIGENVALUE;
     if shifted.cholesky().is_none() {
         return *g;

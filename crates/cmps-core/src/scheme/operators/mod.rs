@@ -17,6 +17,7 @@ pub mod mixed_source;
 pub mod mps;
 pub mod sbv;
 pub mod shifting;
+pub mod sps;
 pub mod stiffness;
 
 use std::ops::MulAssign;
@@ -168,11 +169,10 @@ pub fn fluid_maximum<const D: usize>(stencil: &Stencil<'_, D>, f: impl Fn(usize)
 
 /// The viscous acceleration ν∇²u at fluid particles.
 pub trait Viscosity<const D: usize>: Send + Sync {
-    /// Writes the viscous acceleration of every fluid particle i and zero elsewhere.
-    fn acceleration(&self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]);
-
-    /// The ν whose diffusion limits the time step [m²/s] (0 for none).
-    fn diffusivity(&self) -> f64;
+    /// Writes the viscous acceleration of every fluid particle i and zero elsewhere; returns the
+    /// largest viscosity it applied [m²/s] (0 for none), whose diffusion limits the time step:
+    /// ν, or ν + max ν_t with an eddy viscosity of the state.
+    fn acceleration(&mut self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]) -> f64;
 }
 
 /// What the source of the pressure Poisson equation may read: the predicted state.
@@ -221,11 +221,8 @@ impl Operator for NoViscosity {
 }
 
 impl<const D: usize> Viscosity<D> for NoViscosity {
-    fn acceleration(&self, _: &Stencil<'_, D>, _: &[Vector<D>], out: &mut [Vector<D>]) {
+    fn acceleration(&mut self, _: &Stencil<'_, D>, _: &[Vector<D>], out: &mut [Vector<D>]) -> f64 {
         out.fill(Vector::<D>::zeros());
-    }
-
-    fn diffusivity(&self) -> f64 {
         0.0
     }
 }

@@ -89,15 +89,12 @@ impl Laplacian {
 }
 
 impl<const D: usize> Viscosity<D> for Laplacian {
-    fn acceleration(&self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]) {
+    fn acceleration(&mut self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]) -> f64 {
         let weight = &self.weight;
         stencil.sum_over_fluid(self.nu, out, |i, j, a: &mut Vector<D>| {
             let coefficient = weight.of(stencil.r_ij(i, j).norm());
             *a += (velocity[j] - velocity[i]) * coefficient;
         });
-    }
-
-    fn diffusivity(&self) -> f64 {
         self.nu
     }
 }

@@ -54,9 +54,14 @@
 //! by 0.2 %): see the test `sheared_lattice_shows_the_jump_at_the_cut_off`. A flow whose
 //! particles are sheared by more than a few per cent therefore sees a viscosity a few per cent
 //! off, whatever l0.
+//!
+//! # Turbulence
+//! With `smagorinsky_constant` C_s > 0 the pair stress carries ν + ν̄_t, the mean of the two
+//! particles' Smagorinsky eddy viscosities ν_t = (C_s l0)² |S| of the SPS model ([`super::sps`]).
 
 use serde::{Deserialize, Serialize};
 
+use super::sps::Sps;
 use super::{Context, Operator, Stencil, Viscosity};
 use crate::model::particles::Vector;
 use crate::model::weight::LatticeReference;
@@ -79,11 +84,16 @@ pub struct StrainBasedParameters {
     /// "consistent" (exact for simple shear on the lattice, see the module doc) or "paper" (1/n0
     /// as printed, which under-estimates ν by about a quarter). Default "consistent".
     pub strain_based_normalisation: StrainBasedNormalisation,
+    /// C_s of the SPS turbulence model (Gotoh, Shibahara & Sakai 2001): the Smagorinsky eddy
+    /// viscosity ν_t = (C_s l0)² √(2 S:S) is added to ν ([`super::sps`]); 0.1–0.2 is usual.
+    /// Dimensionless, ≥ 0. Default 0 (off: the laminar operator, bit for bit).
+    pub smagorinsky_constant: f64,
 }
 
 /// Eqs 27–30: ⟨ν∇²u⟩ᵢ = (ν/N) Σⱼ (r_e/r³)[Δu + r̂(r̂·Δu)] over all neighbours within r_e (wall
-/// and dummy particles carry the wall velocity: no slip), N from [`StrainBasedNormalisation`].
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// and dummy particles carry the wall velocity: no slip), N from [`StrainBasedNormalisation`];
+/// with the SPS model, ν + ½(ν_t,i + ν_t,j) in place of ν.
+#[derive(Clone, Debug)]
 pub struct StrainBased {
     /// The constant N that replaces n0 in eq 27 (n0 itself for the paper's form).
     pub n: f64,
@@ -91,6 +101,8 @@ pub struct StrainBased {
     pub r_e: f64,
     /// ν [m²/s].
     pub nu: f64,
+    /// The eddy viscosity of the SPS model, `None` when C_s = 0.
+    pub sps: Option<Sps>,
 }
 
 impl Operator for StrainBased {
@@ -98,7 +110,16 @@ impl Operator for StrainBased {
     type Parameters = StrainBasedParameters;
 
     fn new<const D: usize>(parameters: StrainBasedParameters, context: &Context) -> Self {
-        Self::at::<D>(context.l0, &context.references.laplacian, parameters.strain_based_normalisation, context.kinematic_viscosity)
+        let laminar = Self::at::<D>(context.l0, &context.references.laplacian, parameters.strain_based_normalisation, context.kinematic_viscosity);
+        laminar.with_sps(parameters.smagorinsky_constant, context.l0, &context.references.laplacian)
+    }
+
+    fn problems(parameters: &StrainBasedParameters) -> Vec<(&'static str, String)> {
+        let c_s = parameters.smagorinsky_constant;
+        if c_s.is_finite() && c_s >= 0.0 {
+            return Vec::new();
+        }
+        vec![("smagorinsky_constant", format!("must be a finite number ≥ 0 (0 for no turbulence model, usually 0.1–0.2), got {c_s}"))]
     }
 }
 
@@ -109,7 +130,14 @@ impl StrainBased {
             StrainBasedNormalisation::Consistent => n0_sbv::<D>(l0, reference.r_e),
             StrainBasedNormalisation::Paper => reference.n0,
         };
-        Self { n, r_e: reference.r_e, nu }
+        Self { n, r_e: reference.r_e, nu, sps: None }
+    }
+
+    /// The operator with the SPS eddy viscosity of constant `smagorinsky_constant` (none for 0),
+    /// its strain rate taken over the radius of `reference` on the lattice of spacing `l0`.
+    pub fn with_sps(self, smagorinsky_constant: f64, l0: f64, reference: &LatticeReference) -> Self {
+        let sps = (smagorinsky_constant > 0.0).then(|| Sps::new(smagorinsky_constant, l0, *reference));
+        Self { sps, ..self }
     }
 }
 
@@ -148,15 +176,21 @@ pub fn pair_term<const D: usize>(r_ij: &Vector<D>, du: &Vector<D>, r_e: f64) -> 
 }
 
 impl<const D: usize> Viscosity<D> for StrainBased {
-    fn acceleration(&self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]) {
-        let r_e = self.r_e;
-        stencil.sum_over_fluid(self.nu / self.n, out, |i, j, a: &mut Vector<D>| {
-            *a += pair_term(&stencil.r_ij(i, j), &(velocity[j] - velocity[i]), r_e);
+    /// ν, or ν + max ν_t with the SPS model.
+    fn acceleration(&mut self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], out: &mut [Vector<D>]) -> f64 {
+        let (r_e, nu) = (self.r_e, self.nu);
+        let Some(sps) = &mut self.sps else {
+            stencil.sum_over_fluid(nu / self.n, out, |i, j, a: &mut Vector<D>| {
+                *a += pair_term(&stencil.r_ij(i, j), &(velocity[j] - velocity[i]), r_e);
+            });
+            return nu;
+        };
+        let largest = sps.evaluate(stencil, velocity);
+        let nu_t = &sps.nu_t;
+        stencil.sum_over_fluid(1.0 / self.n, out, |i, j, a: &mut Vector<D>| {
+            *a += pair_term(&stencil.r_ij(i, j), &(velocity[j] - velocity[i]), r_e) * (nu + 0.5 * (nu_t[i] + nu_t[j]));
         });
-    }
-
-    fn diffusivity(&self) -> f64 {
-        self.nu
+        nu + largest
     }
 }
 
@@ -264,7 +298,7 @@ mod tests {
     }
 
     fn accelerations<const D: usize>(
-        operator: &dyn Viscosity<D>,
+        operator: &mut dyn Viscosity<D>,
         positions: &[Vector<D>],
         space: &Space<D>,
         velocity: &[Vector<D>],
@@ -318,8 +352,8 @@ mod tests {
                 0.5 * (m2 * trace + m4 * h[a][a][a] + m22 * others + 2.0 * m22 * cross)
             });
             let predicted = lattice_sum * (NU / sbv.n);
-            let laplacian = accelerations::<D>(&Laplacian::at::<D>(reference, NU), &positions, &space, &velocity, reference.r_e);
-            let strain = accelerations::<D>(&sbv, &positions, &space, &velocity, reference.r_e);
+            let laplacian = accelerations::<D>(&mut Laplacian::at::<D>(reference, NU), &positions, &space, &velocity, reference.r_e);
+            let strain = accelerations::<D>(&mut sbv.clone(), &positions, &space, &velocity, reference.r_e);
             let scale = NU * 2.0;
             let mut worst_isotropic: f64 = 0.0;
             for i in (0..positions.len()).filter(|&i| interior[i]) {
@@ -360,8 +394,8 @@ mod tests {
             // Scale of one pair term: ν |∇u| l0 · r_e/l0³.
             let scale = NU * 2.0 * R_E / (L0 * L0);
             for (name, a) in [
-                ("eq 4", accelerations::<2>(&Laplacian::at::<2>(reference, NU), &positions, &space, &velocity, reference.r_e)),
-                ("SBV", accelerations::<2>(&sbv, &positions, &space, &velocity, reference.r_e)),
+                ("eq 4", accelerations::<2>(&mut Laplacian::at::<2>(reference, NU), &positions, &space, &velocity, reference.r_e)),
+                ("SBV", accelerations::<2>(&mut sbv.clone(), &positions, &space, &velocity, reference.r_e)),
             ] {
                 for i in (0..positions.len()).filter(|&i| interior[i]) {
                     assert!(a[i].norm() < ROUND_OFF * scale, "{name} on ∇u = {gradient:?}: {:?}, expected 0", a[i].as_slice());
@@ -402,7 +436,7 @@ mod tests {
         let sbv = StrainBased::at::<2>(L0, &reference, StrainBasedNormalisation::Consistent, NU);
         let field = quadratic("(y², 0)", &[(0, 1, 1, 2.0)]);
         let side = 21i64;
-        let departure = |gamma: f64, operator: &dyn Viscosity<2>| {
+        let departure = |gamma: f64, operator: &mut dyn Viscosity<2>| {
             let positions: Vec<Vector<2>> = (0..side * side)
                 .map(|c| {
                     let (m, k) = (c % side - side / 2, c / side - side / 2);
@@ -416,14 +450,108 @@ mod tests {
             (a[centre][0] - 2.0 * NU).abs() / (2.0 * NU)
         };
         for gamma in [0.0, 0.02, 0.04, SMALL_SHEAR] {
-            for (name, operator) in [("eq 4", &Laplacian::at::<2>(reference, NU) as &dyn Viscosity<2>), ("SBV", &sbv)] {
+            for (name, operator) in [("eq 4", &mut Laplacian::at::<2>(reference, NU) as &mut dyn Viscosity<2>), ("SBV", &mut sbv.clone())] {
                 let e = departure(gamma, operator);
                 assert!(e < SHEARED_LATTICE_DRIFT, "{name} on a lattice sheared by γ = {gamma}: departs {e:.4} from ν∇²u, allowed {SHEARED_LATTICE_DRIFT}");
             }
         }
-        let (e_sbv, e_lap) = (departure(0.1, &sbv), departure(0.1, &Laplacian::at::<2>(reference, NU)));
+        let (e_sbv, e_lap) = (departure(0.1, &mut sbv.clone()), departure(0.1, &mut Laplacian::at::<2>(reference, NU)));
         println!("γ = 0.1: SBV departs {e_sbv:.4}, eq 4 departs {e_lap:.4}");
         assert!(e_sbv > CUT_OFF_JUMP && e_lap < SHEARED_LATTICE_DRIFT, "γ = 0.1: SBV departs {e_sbv:.4} (expected a jump > {CUT_OFF_JUMP}), eq 4 {e_lap:.4} (expected < {SHEARED_LATTICE_DRIFT})");
+    }
+
+    /// C_s of the SPS tests.
+    const C_S: f64 = 0.15;
+
+    /// The operator of `parameters` as a case builds it, at the radius R_E on the lattice L0.
+    fn from_parameters<const D: usize>(parameters: StrainBasedParameters, nu: f64) -> StrainBased {
+        let reference = LatticeReference::on_lattice::<D>(L0, R_E);
+        let references = super::super::References { number_density: reference, gradient: reference, laplacian: reference };
+        let laplacian = crate::model::weight::LaplacianWeight::standard::<D>(&reference);
+        let context = Context { l0: L0, references, laplacian, density: 1000.0, kinematic_viscosity: nu };
+        <StrainBased as Operator>::new::<D>(parameters, &context)
+    }
+
+    /// A random cloud of fluid, wall and dummy particles with random velocities.
+    fn random_cloud(seed: u64) -> (Vec<Vector<2>>, Space<2>, Vec<Vector<2>>, Vec<Kind>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let space = Space::new(Vector::<2>::zeros(), Vector::<2>::new(1.2, 1.0), [true, false]);
+        let positions: Vec<Vector<2>> = (0..900).map(|_| Vector::<2>::new(rng.random_range(0.0..1.2), rng.random_range(0.0..1.0))).collect();
+        let velocity: Vec<Vector<2>> = (0..900).map(|_| Vector::<2>::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))).collect();
+        let kind = positions.iter().map(|x| if x[1] < 0.1 { Kind::Dummy } else if x[1] < 0.2 { Kind::Wall } else { Kind::Fluid }).collect();
+        (positions, space, velocity, kind)
+    }
+
+    fn accelerations_of_kinds(operator: &mut dyn Viscosity<2>, positions: &[Vector<2>], space: &Space<2>, velocity: &[Vector<2>], kind: &[Kind]) -> (Vec<Vector<2>>, f64) {
+        let grid = CellGrid::build(positions, space, R_E);
+        let neighbours = NeighbourList::build(positions, space, &grid, R_E);
+        let stencil = Stencil { position: positions, kind, neighbours: &neighbours, space };
+        let mut out = vec![Vector::<2>::zeros(); positions.len()];
+        let nu = operator.acceleration(&stencil, velocity, &mut out);
+        (out, nu)
+    }
+
+    /// `smagorinsky_constant = 0` (the default) is the laminar operator, bit for bit.
+    #[test]
+    fn zero_smagorinsky_constant_is_the_laminar_operator_bit_for_bit() {
+        let (positions, space, velocity, kind) = random_cloud(3);
+        let reference = LatticeReference::on_lattice::<2>(L0, R_E);
+        let mut laminar = StrainBased::at::<2>(L0, &reference, StrainBasedNormalisation::Consistent, NU);
+        let mut zero = from_parameters::<2>(StrainBasedParameters { smagorinsky_constant: 0.0, ..Default::default() }, NU);
+        assert!(zero.sps.is_none() && StrainBasedParameters::default().smagorinsky_constant == 0.0);
+        let (a, nu_a) = accelerations_of_kinds(&mut laminar, &positions, &space, &velocity, &kind);
+        let (b, nu_b) = accelerations_of_kinds(&mut zero, &positions, &space, &velocity, &kind);
+        assert_eq!(a, b, "C_s = 0 changed the strain-based viscosity");
+        assert_eq!((nu_a, nu_b), (NU, NU), "the diffusivity of C_s = 0 is ν");
+    }
+
+    /// With the SPS model the pair terms are still exactly odd: Σ aᵢ over a cloud with no walls
+    /// vanishes to round-off; the diffusivity is ν + max ν_t.
+    #[test]
+    fn sps_conserves_momentum_and_reports_its_largest_viscosity() {
+        let (positions, space, velocity, _) = random_cloud(9);
+        let kind = vec![Kind::Fluid; positions.len()];
+        let mut sps = from_parameters::<2>(StrainBasedParameters { smagorinsky_constant: C_S, ..Default::default() }, NU);
+        let (a, nu) = accelerations_of_kinds(&mut sps, &positions, &space, &velocity, &kind);
+        let total: Vector<2> = a.iter().sum();
+        let magnitude: f64 = a.iter().map(|x| x.norm()).sum();
+        assert!(total.norm() < MOMENTUM_ROUND_OFF * magnitude, "Σ aᵢ = {:?} against Σ|aᵢ| = {magnitude:e}", total.as_slice());
+        let largest = sps.sps.as_ref().map_or(0.0, |s| s.nu_t.iter().copied().fold(0.0, f64::max));
+        assert!(largest > 0.0 && nu == NU + largest, "diffusivity {nu} vs ν + max ν_t = {}", NU + largest);
+    }
+
+    /// Simple shear u = (y², 0) on a lattice, ν = 0: ν_t = (C_s l0)² 2y varies along y, and the
+    /// operator gives ∇·(2ν_t S) = ν_t ∇²u + 2S·∇ν_t = (8 (C_s l0)² y, 0), exactly (the module
+    /// documentation of `sps`; measured 1.2e-14 in 2D, 3.4e-15 in 3D, within ROUND_OFF).
+    #[test]
+    fn varying_eddy_viscosity_gives_the_divergence_of_its_stress() {
+        for dimension in [2, 3] {
+            let error = if dimension == 2 { divergence_of_eddy_stress::<2>(19) } else { divergence_of_eddy_stress::<3>(17) };
+            assert!(error < ROUND_OFF, "{dimension}D: ∇·(2ν_t S) off by {error:e} (relative), allowed {ROUND_OFF}");
+        }
+    }
+
+    /// The largest relative error of the eddy part of the strain-based viscosity for u = (y², 0).
+    fn divergence_of_eddy_stress<const D: usize>(side: usize) -> f64 {
+        let (positions, space, interior) = lattice::<D>(side);
+        let mut sps = from_parameters::<D>(StrainBasedParameters { smagorinsky_constant: C_S, ..Default::default() }, 0.0);
+        let velocity: Vec<Vector<D>> = positions.iter().map(|x| Vector::<D>::from_fn(|k, _| if k == 0 { x[1] * x[1] } else { 0.0 })).collect();
+        let a = accelerations::<D>(&mut sps, &positions, &space, &velocity, R_E);
+        let c = (C_S * L0).powi(2);
+        let (mut worst, mut count): (f64, usize) = (0.0, 0);
+        // Points whose neighbours are interior too (ν_t of a neighbour at the lattice's edge
+        // misses the quadratic part); they lie above y = 0, where |S| = 2y.
+        let deep = |i: usize| (0..positions.len()).all(|j| interior[j] || (positions[j] - positions[i]).norm() >= R_E);
+        for i in (0..positions.len()).filter(|&i| interior[i] && deep(i)) {
+            assert!(positions[i][1] > 0.0);
+            let expected = 8.0 * c * positions[i][1];
+            let e = (a[i] - Vector::<D>::from_fn(|k, _| if k == 0 { expected } else { 0.0 })).norm() / expected;
+            worst = worst.max(e);
+            count += 1;
+        }
+        assert!(count > 0, "no point with an interior neighbourhood");
+        println!("{D}D: ∇·(2ν_t S) for u = (y², 0), worst relative error {worst:.2e} over {count} points");
+        worst
     }
 
     #[test]
@@ -438,7 +566,7 @@ mod tests {
         let reference = LatticeReference::on_lattice::<2>(l0, 3.1 * l0);
         for normalisation in [StrainBasedNormalisation::Consistent, StrainBasedNormalisation::Paper] {
             let sbv = StrainBased::at::<2>(l0, &reference, normalisation, NU);
-            let a = accelerations::<2>(&sbv, &positions, &space, &velocity, reference.r_e);
+            let a = accelerations::<2>(&mut sbv.clone(), &positions, &space, &velocity, reference.r_e);
             let total: Vector<2> = a.iter().sum();
             let magnitude: f64 = a.iter().map(|x| x.norm()).sum();
             assert!(total.norm() < MOMENTUM_ROUND_OFF * magnitude, "{normalisation:?}: Σ aᵢ = {:?} against Σ|aᵢ| = {magnitude:e}", total.as_slice());
