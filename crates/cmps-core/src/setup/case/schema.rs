@@ -289,7 +289,10 @@ pub struct Method {
     /// "mps" (eq 6) or "cmps" (eq 25). Default "mps".
     #[serde(default = "default_pressure_gradient")]
     pub pressure_gradient: String,
-    /// "laplacian" (eq 4), "strain-based" (eqs 27–30) or "none". Default "laplacian".
+    /// "laplacian" (eq 4), "strain-based" (eqs 27–30) or "none". Default "laplacian". The
+    /// strain-based viscosity takes the SPS turbulence model: `smagorinsky_constant` C_s
+    /// (dimensionless, ≥ 0, usually 0.1–0.2; default 0, off) adds the Smagorinsky eddy viscosity
+    /// ν_t = (C_s l0)² √(2 S:S) [m²/s] to ν (`docs/turbulence.md`).
     #[serde(default = "default_viscosity_name")]
     pub viscosity: String,
     /// The source of the PPE: "standard", γ(ρ/Δt²)(n* − n0)/n0 (the MPS textbook), or
