@@ -61,6 +61,12 @@ impl CaseToml {
         self
     }
 
+    /// Adds a `[[wall]]`: a solid box obstacle from `min` to `max` [m].
+    pub fn solid_box(mut self, min: &[f64], max: &[f64]) -> Self {
+        self.walls.push(vec![format!("box = {{ min = {}, max = {} }}", vector(min), vector(max))]);
+        self
+    }
+
     /// Adds a `[[wall]]` along a 2D polyline through `points` [m].
     pub fn polyline(mut self, points: &[[f64; 2]]) -> Self {
         let points: Vec<String> = points.iter().map(|p| vector(p)).collect();

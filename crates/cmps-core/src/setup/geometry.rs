@@ -1,12 +1,13 @@
 //! Initial particles: fluid regions filled on the l0 lattice, and walls (a polyline with layers
-//! laid along its normal, or an open-top tank) made of wall and dummy particles.
+//! laid along its normal, an open-top tank, or a solid box obstacle) made of wall and dummy
+//! particles.
 
 use nalgebra::{SMatrix, Vector2};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::error::{Error, Result};
-use crate::setup::case::{Case, Region, Side, Tank, Wall};
+use crate::setup::case::{Case, Region, Side, SolidBox, Tank, Wall};
 use crate::setup::solitary_wave::SolitaryWave;
 use crate::model::neighbour::{CellGrid, NeighbourList};
 use crate::model::particles::{Kind, Particles, Vector};
@@ -242,6 +243,8 @@ fn wall_particles<const D: usize>(wall: &Wall, l0: f64, seam: [bool; 2]) -> Vec<
             .collect()
     } else if let Some(tank) = &wall.tank {
         tank_particles::<D>(tank, l0, layers).into_iter().map(|(x, layer)| (x, kind_of(layer))).collect()
+    } else if let Some(solid) = &wall.solid_box {
+        box_particles::<D>(solid, l0, layers).into_iter().map(|(x, layer)| (x, kind_of(layer))).collect()
     } else {
         Vec::new()
     }
@@ -346,6 +349,20 @@ fn tank_particles<const D: usize>(tank: &Tank, l0: f64, layers: usize) -> Vec<(V
         .collect()
 }
 
+/// Lattice points of a solid box's layers: along each axis min + (k + ½)·l0 for k < n =
+/// round((max − min)/l0); a point is in layer j when it is j steps in from the nearest face
+/// (minₖ min(k, n − 1 − k)), and only the `layers` outer ones are kept: the core stays empty.
+fn box_particles<const D: usize>(solid: &SolidBox, l0: f64, layers: usize) -> Vec<(Vector<D>, usize)> {
+    let min = vector::<D>(&solid.min);
+    let counts: [usize; D] = std::array::from_fn(|k| (((solid.max[k] - solid.min[k]) / l0).round() as usize).max(1));
+    lattice(counts)
+        .filter_map(|index| {
+            let layer = (0..D).map(|k| index[k].min(counts[k] - 1 - index[k])).min()?;
+            (layer < layers).then(|| (min + Vector::<D>::from_fn(|k, _| (index[k] as f64 + 0.5) * l0), layer))
+        })
+        .collect()
+}
+
 /// Whether a fluid lattice point lies behind (or within WALL_CLEARANCE·l0 of) a wall surface.
 fn behind_wall<const D: usize>(wall: &Wall, x: &Vector<D>, l0: f64) -> bool {
     let clearance = WALL_CLEARANCE * l0;
@@ -364,6 +381,8 @@ fn behind_wall<const D: usize>(wall: &Wall, x: &Vector<D>, l0: f64) -> bool {
         best.1 < clearance
     } else if let Some(tank) = &wall.tank {
         (0..D).any(|k| x[k] < tank.min[k] + clearance || (k + 1 < D && x[k] > tank.max[k] - clearance))
+    } else if let Some(solid) = &wall.solid_box {
+        (0..D).all(|k| x[k] > solid.min[k] - clearance && x[k] < solid.max[k] + clearance)
     } else {
         false
     }
@@ -512,6 +531,7 @@ mod tests {
             polyline: Some(vec![vec![0.0, 1.0], vec![0.0, 0.0], vec![1.0, 0.0], vec![1.0, 1.0]]),
             fluid_side: Side::Left,
             tank: None,
+            solid_box: None,
             wall_layers: 1,
             dummy_layers: 2,
             velocity: None,
@@ -590,5 +610,85 @@ mod tests {
             assert!(flat.iter().any(|x| (x - expected).abs() < 1e-9), "no point at x = {expected}: {flat:?}");
         }
         assert!(layer.iter().all(|x| x.x > 1e-9 && x.x < 1.0 - 1e-9), "a point on the seam: {layer:?}");
+    }
+
+    /// The layers of a box obstacle against a brute-force construction: every point of the l0
+    /// lattice through box.min, inside the box, at depth δ (distance to the nearest face) below
+    /// l0 is a wall particle, below (wall + dummy layers) l0 a dummy one, and none other exists.
+    fn check_box_layers<const D: usize>(min: [f64; D], max: [f64; D], l0: f64) {
+        let wall = Wall {
+            polyline: None,
+            fluid_side: Side::Left,
+            tank: None,
+            solid_box: Some(SolidBox { min: min.to_vec(), max: max.to_vec() }),
+            wall_layers: 1,
+            dummy_layers: 2,
+            velocity: None,
+        };
+        let key = |x: &Vector<D>| -> Vec<i64> { (0..D).map(|k| ((x[k] - min[k]) / l0 - 0.5).round() as i64).collect() };
+        let mut built: Vec<(Vec<i64>, Kind)> = wall_particles::<D>(&wall, l0, [false; 2]).iter().map(|(x, kind)| (key(x), *kind)).collect();
+        for (x, _) in wall_particles::<D>(&wall, l0, [false; 2]) {
+            let cell = Vector::<D>::from_fn(|k, _| (x[k] - min[k]) / l0 - 0.5);
+            assert!((cell - cell.map(f64::round)).amax() < 1e-9, "{x:?} is off the lattice through box.min");
+        }
+        let mut expected = Vec::new();
+        // Brute force over a lattice reaching three spacings beyond the box on every side.
+        let reach: Vec<i64> = (0..D).map(|k| ((max[k] - min[k]) / l0).round() as i64 + 3).collect();
+        let total: i64 = reach.iter().map(|r| r + 3).product();
+        for flat in 0..total {
+            let mut rest = flat;
+            let index: Vec<i64> = (0..D)
+                .map(|k| {
+                    let i = rest % (reach[k] + 3) - 3;
+                    rest /= reach[k] + 3;
+                    i
+                })
+                .collect();
+            let x = Vector::<D>::from_fn(|k, _| min[k] + (index[k] as f64 + 0.5) * l0);
+            let inside = (0..D).all(|k| x[k] > min[k] && x[k] < max[k]);
+            let depth = (0..D).map(|k| (x[k] - min[k]).min(max[k] - x[k])).fold(f64::INFINITY, f64::min);
+            if inside && depth < l0 {
+                expected.push((index, Kind::Wall));
+            } else if inside && depth < 3.0 * l0 {
+                expected.push((index, Kind::Dummy));
+            }
+        }
+        built.sort_by(|a, b| a.0.cmp(&b.0));
+        expected.sort_by(|a, b| a.0.cmp(&b.0));
+        println!("{D}D box {min:?}..{max:?}: {} particles ({} wall)", built.len(), built.iter().filter(|b| b.1 == Kind::Wall).count());
+        assert_eq!(built, expected, "{D}D box {min:?}..{max:?}: layers differ from the brute-force construction");
+    }
+
+    #[test]
+    fn box_obstacle_layers_match_brute_force() {
+        check_box_layers::<2>([0.1, 0.2], [0.5, 0.45], 0.05);
+        check_box_layers::<2>([0.0, 0.0], [0.1, 0.4], 0.05); // thinner than its layers: solid
+        check_box_layers::<3>([0.1, 0.2, 0.0], [0.5, 0.6, 0.35], 0.05);
+        check_box_layers::<3>([-0.2, 0.0, 0.0], [0.2, 0.15, 0.4], 0.05);
+    }
+
+    /// A tank with a box obstacle on its floor in its water: the fluid is the region's lattice
+    /// less the box's cells (the box is aligned with it), and no fluid particle is in the box or
+    /// closer than l0 to a boundary particle; the boundary is the tank's and the box's particles.
+    #[test]
+    fn fluid_inside_a_box_obstacle_is_left_out() {
+        let l0 = 0.05;
+        let text = cmps_test_support::CaseToml::new(&[-0.3, -0.3, -0.3], &[0.9, 0.7, 0.8], l0, 0.1)
+            .fluid_box(&[0.0, 0.0, 0.0], &[0.6, 0.4, 0.3])
+            .tank(&[0.0, 0.0, 0.0], &[0.6, 0.4, 0.5])
+            .solid_box(&[0.2, 0.1, 0.0], &[0.4, 0.3, 0.2]);
+        let case = Case::from_toml_str(&text.to_string()).unwrap();
+        let p = build::<3>(&case).particles;
+        assert_eq!(p.fluid_count(), 12 * 8 * 6 - 4 * 4 * 4, "fluid particles");
+        let (tank, solid) = (&case.wall[0], &case.wall[1]);
+        let expected_boundary = wall_particles::<3>(tank, l0, [false; 2]).len() + wall_particles::<3>(solid, l0, [false; 2]).len();
+        assert_eq!(p.len() - p.fluid_count(), expected_boundary, "boundary particles (none merged: the box's bottom is l0 above the floor's)");
+        for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid) {
+            let x = p.position[i];
+            assert!(!(0.2..0.4).contains(&x[0]) || !(0.1..0.3).contains(&x[1]) || x[2] > 0.2, "fluid particle {i} at {:?} in the box", x.as_slice());
+            for j in (0..p.len()).filter(|&j| p.kind[j] != Kind::Fluid) {
+                assert!((p.position[j] - x).norm() > l0 * (1.0 - 1e-9), "fluid {i} at {:?} is within l0 of boundary {j}", x.as_slice());
+            }
+        }
     }
 }

@@ -104,6 +104,14 @@ fn wall_particles(wall: &Wall, d: usize, l0: f64) -> f64 {
             .sum();
         return layers * ((length + thickness) / l0 + points.len() as f64);
     }
+    if let Some(solid) = &wall.solid_box {
+        if solid.min.len() != d || solid.max.len() != d {
+            return 0.0;
+        }
+        let e: Vec<f64> = (0..d).map(|k| (solid.max[k] - solid.min[k]).abs()).collect();
+        let surface = if d == 3 { 2.0 * (e[0] * e[1] + e[1] * e[2] + e[0] * e[2]) } else { 2.0 * (e[0] + e[1]) };
+        return layers * surface / l0.powi(d as i32 - 1) + layers.powi(d as i32);
+    }
     let Some(tank) = &wall.tank else { return 0.0 };
     if tank.min.len() != d || tank.max.len() != d {
         return 0.0;
@@ -113,11 +121,12 @@ fn wall_particles(wall: &Wall, d: usize, l0: f64) -> f64 {
     layers * surface / l0.powi(d as i32 - 1)
 }
 
-/// The bounding box of the walls' surfaces (polyline vertices, tank corners).
+/// The bounding box of the walls' surfaces (polyline vertices, tank and box corners).
 fn wall_bounds(walls: &[Wall], d: usize) -> Option<(Vec<f64>, Vec<f64>)> {
     let corners = walls.iter().flat_map(|w| {
         let tank = w.tank.iter().flat_map(|t| [&t.min, &t.max]);
-        w.polyline.iter().flatten().chain(tank).collect::<Vec<_>>()
+        let solid = w.solid_box.iter().flat_map(|b| [&b.min, &b.max]);
+        w.polyline.iter().flatten().chain(tank).chain(solid).collect::<Vec<_>>()
     });
     let mut bounds: Option<(Vec<f64>, Vec<f64>)> = None;
     for p in corners.filter(|p| p.len() == d) {

@@ -195,7 +195,7 @@ impl Validator {
         self.particles(&case.particles);
         let domain_ok = self.domain(case);
         self.fluid(case, domain_ok);
-        self.walls(&case.wall);
+        self.walls(&case.wall, case.particles.spacing);
         self.wavemakers(case);
         let radii_ok = self.method(case);
         self.time(&case.time);
@@ -371,16 +371,15 @@ impl Validator {
         }
     }
 
-    /// `[[wall]]`: each a polyline (2D) or a tank, with at least one wall layer.
-    fn walls(&mut self, walls: &[Wall]) {
+    /// `[[wall]]`: each a polyline (2D), a tank or a box, with at least one wall layer.
+    fn walls(&mut self, walls: &[Wall], l0: f64) {
         let d = self.dimension;
         for (n, wall) in walls.iter().enumerate() {
             let key = format!("wall[{n}]");
-            match (&wall.polyline, &wall.tank) {
-                (Some(_), Some(_)) | (None, None) => self.problem(key.clone(), "give exactly one of `polyline` or `tank`"),
-                (Some(points), None) => {
+            match (&wall.polyline, &wall.tank, &wall.solid_box) {
+                (Some(points), None, None) => {
                     if d != 2 {
-                        self.problem(format!("{key}.polyline"), "polylines are 2D walls: use `tank` in 3D");
+                        self.problem(format!("{key}.polyline"), "polylines are 2D walls: use `tank` or `box` in 3D");
                     }
                     if points.len() < 2 {
                         self.problem(format!("{key}.polyline"), format!("needs at least two points, got {}", points.len()));
@@ -397,11 +396,25 @@ impl Validator {
                         }
                     }
                 }
-                (None, Some(tank)) => {
+                (None, Some(tank), None) => {
                     if self.vector(&format!("{key}.tank.min"), &tank.min) && self.vector(&format!("{key}.tank.max"), &tank.max) && (0..d).any(|k| tank.max[k] <= tank.min[k]) {
                         self.problem(format!("{key}.tank.max"), "must exceed tank.min along every axis");
                     }
                 }
+                (None, None, Some(solid)) => {
+                    let (min_ok, max_ok) = (self.vector(&format!("{key}.box.min"), &solid.min), self.vector(&format!("{key}.box.max"), &solid.max));
+                    if min_ok && max_ok {
+                        if let Some(k) = (0..d).find(|&k| solid.max[k] <= solid.min[k]) {
+                            self.problem(format!("{key}.box.max"), format!("must exceed box.min along every axis (axis {k}: {} ≤ {})", solid.max[k], solid.min[k]));
+                        } else if let Some(k) = (0..d).find(|&k| l0 > 0.0 && solid.max[k] - solid.min[k] < l0 * (1.0 - 1e-6)) {
+                            self.problem(
+                                format!("{key}.box.max"),
+                                format!("the box is {} m thick along axis {k}, thinner than the spacing {l0} m: it would hold no lattice layer", solid.max[k] - solid.min[k]),
+                            );
+                        }
+                    }
+                }
+                _ => self.problem(key.clone(), "give exactly one of `polyline`, `tank` or `box`"),
             }
             if wall.wall_layers == 0 {
                 self.problem(format!("{key}.wall_layers"), "must be at least 1");

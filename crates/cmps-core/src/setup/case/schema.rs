@@ -20,7 +20,7 @@ pub struct Case {
     pub domain: Domain,
     pub particles: ParticleSpacing,
     pub fluid: Fluid,
-    /// Walls: polylines (2D) or open-top tanks (2D and 3D). Default: none.
+    /// Walls: polylines (2D), open-top tanks and solid boxes (2D and 3D). Default: none.
     #[serde(default)]
     pub wall: Vec<Wall>,
     /// Wavemakers, each moving one wall. Default: none.
@@ -231,7 +231,7 @@ impl<'de> Deserialize<'de> for Direction {
     }
 }
 
-/// A wall: give exactly one of `polyline` (2D) or `tank` (2D or 3D).
+/// A wall: give exactly one of `polyline` (2D), `tank` or `box` (2D or 3D).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Wall {
@@ -244,6 +244,11 @@ pub struct Wall {
     /// An open-top box whose inner surface is the wall (top = max along the last axis).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tank: Option<Tank>,
+    /// A solid box whose outer surface is the wall: an obstacle, closed on every side (one
+    /// standing on a tank's floor has its bottom face on the floor). Its wall and dummy layers
+    /// lie inside it on the l0 lattice from `box.min`; fluid inside it is left out.
+    #[serde(default, rename = "box", skip_serializing_if = "Option::is_none")]
+    pub solid_box: Option<SolidBox>,
     /// Layers of wall particles (solved in the PPE). Default 1.
     #[serde(default = "default_wall_layers")]
     pub wall_layers: usize,
@@ -277,6 +282,18 @@ pub struct Tank {
     /// Inner lower corner [m].
     pub min: Vec<f64>,
     /// Inner upper corner [m]; the tank is open at max along the last axis.
+    pub max: Vec<f64>,
+}
+
+/// A solid box obstacle (`[[wall]] box = { min = [...], max = [...] }`). Its lattice starts at
+/// `min`: particles at min + (k + ½)·l0, round((max − min)/l0) of them along each axis, so a
+/// box whose sides are multiples of l0 has its surface exactly l0/2 beyond its outer particles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolidBox {
+    /// Lower corner [m] of the box's surface.
+    pub min: Vec<f64>,
+    /// Upper corner [m] of the box's surface; at least one spacing above `min` along every axis.
     pub max: Vec<f64>,
 }
 
