@@ -1,5 +1,6 @@
-//! Still water in a tank (cases/hydrostatic_2d.toml, cases/hydrostatic_3d.toml): after settling,
-//! the pressure of inner fluid particles matches ρ g (y_s − y), y_s the free-surface height.
+//! Still water in a tank (cases/hydrostatic_2d.toml, cases/hydrostatic_3d.toml, and
+//! cases/hydrostatic_box_3d.toml with a box obstacle on the floor): after settling, the pressure
+//! of inner fluid particles matches ρ g (y_s − y), y_s the free-surface height.
 
 use cmps_core::setup::case::Case;
 use cmps_core::model::particles::Kind;
@@ -12,10 +13,16 @@ use cmps_core::scheme::Simulation;
 const PRESSURE_TOLERANCE: f64 = 0.05;
 /// Inner particles: at least this many spacings from the walls and the surface.
 const INNER_MARGIN: f64 = 3.0;
+/// "Next to a box obstacle": within this many spacings of its faces.
+const NEAR_BOX: f64 = 2.0;
 /// Pressure is averaged over this last fraction of the run.
 const AVERAGE_FRACTION: f64 = 0.3;
 
-fn hydrostatic_error<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> f64 {
+/// The relative L2 error of the time-averaged pressure of the inner particles (at least
+/// INNER_MARGIN spacings from the tank's walls and the surface; those next to a box obstacle
+/// count) and the largest fluid speed over the averaging window [m/s] (printed with that of the
+/// particles within NEAR_BOX spacings of a box obstacle).
+fn hydrostatic_run<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> (f64, f64) {
     let text = std::fs::read_to_string(path).expect("case file");
     let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     let case = Case::from_toml_str_with_overrides(&text, &overrides).expect("valid case");
@@ -30,6 +37,12 @@ fn hydrostatic_error<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> 
     let mut sum_y = vec![0.0; n];
     let mut samples = 0usize;
     let mut surface_sum = 0.0;
+    let mut max_speed: f64 = 0.0;
+    let mut near_box_speed: f64 = 0.0;
+    let boxes: Vec<_> = case.wall.iter().filter_map(|w| w.solid_box.clone()).collect();
+    let near_box = |x: &cmps_core::model::particles::Vector<D>| {
+        boxes.iter().any(|b| (0..D).all(|k| x[k] > b.min[k] - NEAR_BOX * l0 && x[k] < b.max[k] + NEAR_BOX * l0))
+    };
     while sim.time() < end * (1.0 - 1e-12) {
         sim.step().expect("step");
         assert_eq!(sim.particles.len(), n, "no particle may leave a tank at rest");
@@ -41,6 +54,8 @@ fn hydrostatic_error<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> 
                 .map(|i| p.position[i][up])
                 .collect();
             surface_sum += top_row.iter().sum::<f64>() / top_row.len() as f64;
+            max_speed = (0..n).filter(|&i| p.kind[i] == Kind::Fluid).map(|i| p.velocity[i].norm()).fold(max_speed, f64::max);
+            near_box_speed = (0..n).filter(|&i| p.kind[i] == Kind::Fluid && near_box(&p.position[i])).map(|i| p.velocity[i].norm()).fold(near_box_speed, f64::max);
             for i in 0..n {
                 sum_p[i] += p.pressure[i];
                 sum_y[i] += p.position[i][up];
@@ -72,8 +87,12 @@ fn hydrostatic_error<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> 
     }
     assert!(count > 10, "too few inner particles ({count})");
     let error = (err2 / ref2).sqrt();
-    println!("{path}: relative L2 pressure error {error:.4} over {count} inner particles, y_s = {y_s:.4} m");
-    error
+    println!("{path}: relative L2 pressure error {error:.4} over {count} inner particles, y_s = {y_s:.4} m, largest speed {max_speed:.2e} m/s ({near_box_speed:.2e} m/s next to a box)");
+    (error, max_speed)
+}
+
+fn hydrostatic_error<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> f64 {
+    hydrostatic_run::<D>(path, overrides).0
 }
 
 #[test]
@@ -92,4 +111,22 @@ fn hydrostatic_3d_pressure_matches_rho_g_depth() {
 fn hydrostatic_2d_cmps_pressure_matches_rho_g_depth() {
     let error = hydrostatic_error::<2>("cases/hydrostatic_2d.toml", &[("method.pressure_gradient", "\"cmps\"")]);
     assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
+}
+
+/// Largest fluid speed over the last part of the run, relative to √(g h) = 1.7 m/s. The still
+/// water of this scheme in 3D is not quite at rest: its kinetic energy grows from 6e-4 J at
+/// 0.12 s to about 0.06 J at 0.6 s, with or without the box and at Δt = 2e-3 s as at 4e-3 s, its
+/// free surface stirring (measured largest speed 0.24 m/s without the box, 0.34 m/s with it,
+/// 0.20 m/s next to the box). The bound catches a box that leaks or drives a flow, not that.
+const STILL_SPEED: f64 = 0.25;
+
+/// The box's faces hold the water: the pressure above and beside the box (whose neighbours
+/// include the box's wall particles) matches ρ g depth as in the plain tank (measured relative
+/// L2 error 2.5 %, 184 inner particles), and no flow starts.
+#[test]
+fn hydrostatic_3d_with_a_box_obstacle_holds_still() {
+    let (error, max_speed) = hydrostatic_run::<3>("cases/hydrostatic_box_3d.toml", &[]);
+    let scale = (9.81_f64 * 0.3).sqrt();
+    assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
+    assert!(max_speed < STILL_SPEED * scale, "largest speed {max_speed:.3e} m/s exceeds {STILL_SPEED} √(g h) = {:.3e} m/s", STILL_SPEED * scale);
 }
