@@ -468,7 +468,7 @@ mod tests {
         let reference = LatticeReference::on_lattice::<D>(L0, R_E);
         let references = super::super::References { number_density: reference, gradient: reference, laplacian: reference };
         let laplacian = crate::model::weight::LaplacianWeight::standard::<D>(&reference);
-        let context = Context { l0: L0, references, laplacian, density: 1000.0, kinematic_viscosity: nu };
+        let context = Context { l0: L0, references, laplacian, density: 1000.0, kinematic_viscosity: nu, wall_repulsion: Default::default() };
         <StrainBased as Operator>::new::<D>(parameters, &context)
     }
 
