@@ -119,6 +119,8 @@ mod tests {
 
     /// Round-off of a sum of a few dozen unit vectors.
     const ROUND_OFF: f64 = 1e-12;
+    /// Relative round-off of a gradient summed from pressures of 2·10⁴ Pa over a few dozen pairs.
+    const GRADIENT_ROUND_OFF: f64 = 1e-9;
 
     /// An L-shaped wall (a bed y = 0 and a side x = 0, one wall layer and two dummy layers
     /// outside it): normals +y along the bed, +x along the side, the diagonal at the corner.
@@ -161,6 +163,66 @@ mod tests {
                 continue;
             }
             assert!((n - expected).norm() < ROUND_OFF, "{:?} at {x:?}: normal {n:?}, expected {expected:?}", kind[k]);
+        }
+    }
+
+    /// A lattice of fluid on a bed (one wall layer, three dummy layers) with a linear pressure
+    /// p = c + G·x: at the first fluid rows, where a third of the neighbours are wall and dummy
+    /// particles, the normal repulsion gives what the radial one gives — the lattice's symmetry
+    /// cancels what the split changes of the repulsive part — which for CMPS and GC, whose sums
+    /// take in the dummies, is G itself.
+    #[test]
+    fn normal_repulsion_keeps_the_gradient_of_a_linear_field_at_the_bed() {
+        use crate::model::weight::LatticeReference;
+        use crate::scheme::operators::cmps::{Cmps, CmpsReference};
+        use crate::scheme::operators::corrected::{Corrected, GcPair};
+        use crate::scheme::operators::{Mps, PressureGradient};
+        let l0 = 0.1;
+        let (mut position, mut kind) = (Vec::new(), Vec::new());
+        for a in 0..20 {
+            for b in -3..12 {
+                position.push(Vector::<2>::new((a as f64 + 0.5) * l0, (b as f64 + 0.5) * l0));
+                kind.push(match b {
+                    -1 => Kind::Wall,
+                    b if b < -1 => Kind::Dummy,
+                    _ => Kind::Fluid,
+                });
+            }
+        }
+        let slope = Vector::<2>::new(300.0, -9810.0);
+        let pressure: Vec<f64> = position.iter().map(|x| 20_000.0 + slope.dot(x)).collect();
+        let space = Space::new(Vector::<2>::new(-0.5, -0.5), Vector::<2>::new(2.5, 1.7), [false; 2]);
+        let reference = LatticeReference::on_lattice::<2>(l0, 2.1 * l0);
+        let cutoff = 3.1 * l0;
+        let grid = CellGrid::build(&position, &space, cutoff);
+        let neighbours = NeighbourList::build(&position, &space, &grid, cutoff);
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let gradient_of = |mut op: Box<dyn PressureGradient<2>>| {
+            let mut grad = vec![Vector::<2>::zeros(); position.len()];
+            op.gradient(&stencil, &pressure, &mut grad);
+            grad
+        };
+        let make = |name: &str, walls: WallRepulsion| -> Box<dyn PressureGradient<2>> {
+            match name {
+                "mps" => Box::new(Mps::with_walls(reference, walls)),
+                "cmps" => Box::new(Cmps::with_walls(CmpsReference::Zero, reference, walls)),
+                _ => Box::new(Corrected::with_walls(GcPair::NeighbourMinimum, reference, walls)),
+            }
+        };
+        // MPS leaves the dummies out of eq 6, so its first rows are not exact either way.
+        for (name, exact) in [("mps", false), ("cmps", true), ("gc", true)] {
+            let (normal, radial) = (gradient_of(make(name, WallRepulsion::Normal)), gradient_of(make(name, WallRepulsion::Radial)));
+            for (k, x) in position.iter().enumerate() {
+                // The first three rows, away from the lattice's ends.
+                if kind[k] != Kind::Fluid || x[1] > 0.3 || x[0] < 0.5 || x[0] > 1.5 {
+                    continue;
+                }
+                let scale = GRADIENT_ROUND_OFF * slope.norm();
+                assert!((normal[k] - radial[k]).norm() < scale, "{name} at {x:?}: normal {:?}, radial {:?}", normal[k], radial[k]);
+                if exact {
+                    assert!((normal[k] - slope).norm() < scale, "{name} at {x:?}: {:?} against G = {slope:?}", normal[k]);
+                }
+            }
         }
     }
 
