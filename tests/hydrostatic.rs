@@ -113,6 +113,21 @@ fn hydrostatic_2d_cmps_pressure_matches_rho_g_depth() {
     assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
 }
 
+/// With the walls' repulsion along their normals (`method.wall_repulsion = "normal"`), the side
+/// walls still carry their share of the vertical pressure gradient along them (the difference
+/// pⱼ − pᵢ), so the tank holds the same pressure with either gradient: measured 0.0133 (MPS,
+/// radial 0.0132) and 0.0374 (CMPS, radial 0.0417). The largest single speed in the tank rises
+/// with it, 0.47 m/s for MPS (radial 0.39) and 0.61 m/s for CMPS (radial 0.24): one particle at
+/// the surface corner, not the pressure field.
+#[test]
+fn hydrostatic_2d_with_normal_wall_repulsion() {
+    for gradient in ["\"mps\"", "\"cmps\""] {
+        let error = hydrostatic_error::<2>("cases/hydrostatic_2d.toml", &[("method.pressure_gradient", gradient), ("method.wall_repulsion", "\"normal\"")]);
+        println!("{gradient}, normal wall repulsion: relative L2 error {error:.4}");
+        assert!(error < PRESSURE_TOLERANCE, "{gradient}, normal wall repulsion: relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
+    }
+}
+
 /// Largest fluid speed over the last part of the run, relative to √(g h) = 1.7 m/s. The still
 /// water of this scheme in 3D is not quite at rest: its kinetic energy grows from 6e-4 J at
 /// 0.12 s to about 0.06 J at 0.6 s, with or without the box and at Δt = 2e-3 s as at 4e-3 s, its
