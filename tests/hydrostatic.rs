@@ -117,8 +117,8 @@ fn hydrostatic_2d_cmps_pressure_matches_rho_g_depth() {
 /// walls still carry their share of the vertical pressure gradient along them (the difference
 /// pⱼ − pᵢ), so the tank holds the same pressure with either gradient: measured 0.0133 (MPS,
 /// radial 0.0132) and 0.0374 (CMPS, radial 0.0417). The largest single speed in the tank rises
-/// with it, 0.47 m/s for MPS (radial 0.39) and 0.61 m/s for CMPS (radial 0.24): one particle at
-/// the surface corner, not the pressure field.
+/// with it, 0.47 m/s for MPS (radial 0.39) and 0.61 m/s for CMPS (radial 0.24); where in the
+/// tank that particle is was not looked at.
 #[test]
 fn hydrostatic_2d_with_normal_wall_repulsion() {
     for gradient in ["\"mps\"", "\"cmps\""] {
