@@ -57,14 +57,16 @@ pub enum WallRepulsion {
 #[derive(Default)]
 pub struct WallNormals {
     normal: Vec<f64>,
+    /// The wall particles' normals, which the dummies copy (scratch of [`Self::update`]).
+    wall: Vec<f64>,
 }
 
 impl WallNormals {
     /// The normals of the particles of `stencil`.
     pub fn update<const D: usize>(&mut self, stencil: &Stencil<'_, D>) {
         let solid = |k: usize| stencil.kind[k] != Kind::Fluid;
-        self.normal.resize(D * stencil.len(), 0.0);
-        self.normal.par_chunks_mut(D).enumerate().for_each(|(j, n)| {
+        self.wall.resize(D * stencil.len(), 0.0);
+        self.wall.par_chunks_mut(D).enumerate().for_each(|(j, n)| {
             n.fill(0.0);
             if stencil.kind[j] == Kind::Wall {
                 let inward: Vector<D> = stencil.neighbours.of(j).iter().filter(|&&k| solid(k)).map(|&k| stencil.r_ij(j, k)).sum();
@@ -74,22 +76,26 @@ impl WallNormals {
                 }
             }
         });
-        let dummies: Vec<(usize, usize)> = (0..stencil.len())
-            .into_par_iter()
-            .filter(|&d| stencil.kind[d] == Kind::Dummy)
-            .filter_map(|d| {
-                let nearest = stencil
+        let wall = &self.wall;
+        self.normal.resize(D * stencil.len(), 0.0);
+        self.normal.par_chunks_mut(D).enumerate().for_each(|(d, n)| {
+            // A wall particle keeps its own; a dummy takes its nearest wall particle's.
+            let source = match stencil.kind[d] {
+                Kind::Wall => Some(d),
+                Kind::Dummy => stencil
                     .neighbours
                     .of(d)
                     .iter()
-                    .filter(|&&j| stencil.kind[j] == Kind::Wall)
-                    .min_by(|&&a, &&b| stencil.r_ij(d, a).norm_squared().total_cmp(&stencil.r_ij(d, b).norm_squared()));
-                nearest.map(|&j| (d, j))
-            })
-            .collect();
-        for (d, j) in dummies {
-            self.normal.copy_within(D * j..D * (j + 1), D * d);
-        }
+                    .copied()
+                    .filter(|&j| stencil.kind[j] == Kind::Wall)
+                    .min_by(|&a, &b| stencil.r_ij(d, a).norm_squared().total_cmp(&stencil.r_ij(d, b).norm_squared())),
+                Kind::Fluid => None,
+            };
+            match source {
+                Some(j) => n.copy_from_slice(&wall[D * j..D * (j + 1)]),
+                None => n.fill(0.0),
+            }
+        });
     }
 
     /// nⱼ (zero where there is none).
