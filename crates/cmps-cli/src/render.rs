@@ -1,28 +1,38 @@
 //! `cmps render`: one frame of a run, or a montage of frames from several runs, drawn as a PNG.
 //!
 //! Particles are discs of diameter l0 (so the lattice shows as touching discs), coloured by
-//! pressure or speed (viridis, over a colour bar) or by kind; fluid is drawn over walls. Only 2D
-//! runs are drawn: a 3D run is refused (exit 2). Drawing lives here, outside the numerics; the
-//! frames come from [`cmps_core::io::read_frame`].
+//! pressure or speed (viridis, over a colour bar) or by kind; fluid is drawn over walls. A 2D run
+//! is drawn in its x–y plane. A 3D run is flattened first ([`frame::Projection`]), then drawn by
+//! the same picture code: either as an orthographic view from a direction (`--view`, the default:
+//! [`view`]), its particles painted far to near and darkened with depth, walls faint; or as the
+//! lattice layer about a cut plane (`--slice`: [`slice`]), a 2D picture in the plane's two axes.
+//! The window, colour scale, captions and montage are the same in every case. Drawing lives here,
+//! outside the numerics; the frames come from [`cmps_core::io::read_frame`].
 
 mod canvas;
 mod colour;
 mod frame;
 mod picture;
+mod slice;
+mod view;
 
 use std::path::{Path, PathBuf};
 
 use cmps_core::Error;
 
 use self::canvas::Typeface;
-use self::frame::{Frame, Quantity, RunDir};
-use self::picture::{Panel, Picture};
+use self::frame::{Frame, Projection, Quantity, RunDir};
+use self::picture::{Panel, Picture, Walls};
+use self::slice::Slice;
+use self::view::{DEFAULT_VIEW, View};
 
 /// Arguments of `cmps render`.
 #[derive(clap::Args)]
 #[command(after_help = "Examples:\n  \
     cmps render out/db --time 0.4 --color pressure -o db.png\n  \
-    cmps render --grid out/mps,out/cmps --times 0.2,0.4 --labels MPS,CMPS -o montage.png")]
+    cmps render --grid out/mps,out/cmps --times 0.2,0.4 --labels MPS,CMPS -o montage.png\n  \
+    cmps render out/tank3d --time 0.3 --view 30,20 -o view.png        (a 3D run, seen from a direction)\n  \
+    cmps render out/tank3d --time 0.3 --slice y=0.15 -o slice.png     (a 3D run, cut by the plane y = 0.15 m)")]
 pub struct RenderArgs {
     /// Output directory of `cmps run` (DIR/particles.vtkhdf, DIR/case.toml). Or use --grid.
     #[arg(conflicts_with = "grid")]
@@ -45,7 +55,22 @@ pub struct RenderArgs {
     /// What colours the particles.
     #[arg(long, visible_alias = "colour", value_enum, default_value_t = Quantity::Pressure)]
     color: Quantity,
-    /// Region drawn [m] [default: the particles' bounding box with a margin].
+    /// A 3D run seen from the direction AZIMUTH (about z, from -y towards +x) and ELEVATION
+    /// (above the x-y plane) in degrees, z up; painted far to near, darker farther back
+    /// [default for 3D runs: 30,20; 0,0 is the front view, x right, z up; 0,90 the view from above].
+    #[arg(long, allow_hyphen_values = true, value_name = "AZIMUTH,ELEVATION", conflicts_with = "slice")]
+    view: Option<String>,
+    /// A 3D run cut by the plane AXIS = VALUE [m] (AXIS x, y or z): the particles within half a
+    /// spacing of it, drawn as a 2D picture in the other two axes (x: y and z; y: x and z; z: x and y).
+    #[arg(long, allow_hyphen_values = true, value_name = "AXIS=VALUE")]
+    slice: Option<String>,
+    /// How walls and dummies are drawn under the fluid [default: solid in 2D runs and slices,
+    /// faint in 3D views].
+    #[arg(long, value_enum)]
+    walls: Option<Walls>,
+    /// Region drawn [m]: x and y of a 2D run, the plane's two axes in a --slice, and in a --view the
+    /// picture's own right and up coordinates, as printed [default: the particles' bounding box
+    /// with a margin].
     #[arg(long, allow_hyphen_values = true, value_name = "XMIN,XMAX,YMIN,YMAX")]
     window: Option<String>,
     /// Colour scale [default: the fluid's min and max over the panels drawn].
@@ -137,8 +162,15 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
     if range.is_some() && args.color == Quantity::Kind {
         eprintln!("note: --range does not apply to --color kind");
     }
+    let view = args.view.as_deref().map(View::parse).transpose()?;
+    let slice = args.slice.as_deref().map(Slice::parse).transpose()?;
 
     let runs: Vec<RunDir> = dirs.iter().map(|d| RunDir::open(d)).collect::<Result<_, _>>()?;
+    let projection = projection(&runs, view, slice)?;
+    let walls = args.walls.unwrap_or(match projection {
+        Projection::View(_) => Walls::Faint,
+        Projection::Plane | Projection::Slice(_) => Walls::Solid,
+    });
     let labels: Vec<String> = match args.labels.is_empty() {
         true => dirs.iter().map(|d| dir_label(d)).collect(),
         false => args.labels.clone(),
@@ -155,7 +187,19 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
             if let Some(note) = note {
                 eprintln!("note: {note}");
             }
-            let frame = runs[run].frame(index, args.color)?;
+            let frame = runs[run].frame(index, args.color, &projection)?;
+            if matches!(projection, Projection::Slice(_)) && frame.position.is_empty()
+            {
+                return Err(input(
+                    "--slice",
+                    format!(
+                        "{}: {} holds no particle at t = {} s (frame {index}): choose a plane through the particles",
+                        runs[run].dir.display(),
+                        args.slice.as_deref().unwrap_or_default(),
+                        frame.time,
+                    ),
+                ));
+            }
             let time_text = format!("t = {:.3} s", frame.time);
             let caption = if montage { format!("{}, {time_text}", labels[run]) } else { time_text };
             sources.push(run);
@@ -163,7 +207,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         }
     }
 
-    let window = window.unwrap_or_else(|| default_window(&panels, &runs[0]));
+    let window = window.unwrap_or_else(|| default_window(&panels, walls, projection.window_of_box(runs[0].domain)));
     let (range, range_source) = match range {
         Some(range) => (range, "--range"),
         None => (default_range(panels.iter().map(|p| &p.frame)), "fluid min/max"),
@@ -174,6 +218,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         panels,
         window,
         quantity: args.color,
+        walls,
         range,
         title: args.title.clone(),
         width: args.width,
@@ -205,6 +250,11 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
             plot.y1
         );
     }
+    match &projection {
+        Projection::Plane => {}
+        Projection::View(view) => say!("{}", view.describe()),
+        Projection::Slice(slice) => say!("{}", slice.describe(runs[0].l0)),
+    }
     if args.color != Quantity::Kind {
         let (lo, hi) = range;
         say!("{} from {lo} to {hi} {} ({range_source})", args.color.caption(), args.color.unit());
@@ -217,13 +267,47 @@ fn dir_label(dir: &Path) -> String {
     dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string())
 }
 
-/// The bounding box of every panel's particles with a margin (the case's domain if none has any).
-fn default_window(panels: &[Panel], first: &RunDir) -> [f64; 4] {
-    let bounds = panels.iter().filter_map(|p| p.frame.bounds()).reduce(|a, b| {
+/// How the runs are flattened: a 2D run as it is, a 3D run by its `--slice` or `--view` (by
+/// default [`DEFAULT_VIEW`]). The runs of a montage have one dimension.
+fn projection(runs: &[RunDir], view: Option<View>, slice: Option<Slice>) -> Result<Projection, Error> {
+    let first = &runs[0];
+    if let Some(other) = runs.iter().find(|r| r.dimension != first.dimension) {
+        return Err(input(
+            "--grid",
+            format!(
+                "a montage draws runs of one dimension: {} is {}D, {} is {}D",
+                first.dir.display(),
+                first.dimension,
+                other.dir.display(),
+                other.dimension
+            ),
+        ));
+    }
+    if first.dimension == 3 {
+        return Ok(match slice {
+            Some(slice) => Projection::Slice(slice),
+            None => Projection::View(view.unwrap_or(DEFAULT_VIEW)),
+        });
+    }
+    let refuse = |key: &str, what: &str| {
+        let message = format!("{what} a 3D run; {} is {}D (drawn in its x-y plane without it)", first.dir.display(), first.dimension);
+        Err(input(key, message))
+    };
+    match (view, slice) {
+        (Some(_), _) => refuse("--view", "shows"),
+        (_, Some(_)) => refuse("--slice", "cuts"),
+        (None, None) => Ok(Projection::Plane),
+    }
+}
+
+/// The bounding box of every panel's particles drawn with a margin (`fallback`, the case's
+/// domain, if no panel has any).
+fn default_window(panels: &[Panel], walls: Walls, fallback: [f64; 4]) -> [f64; 4] {
+    let bounds = panels.iter().filter_map(|p| p.frame.bounds(|kind| walls.draws(kind))).reduce(|a, b| {
         [a[0].min(b[0]), a[1].max(b[1]), a[2].min(b[2]), a[3].max(b[3])]
     });
     let Some([x0, x1, y0, y1]) = bounds else {
-        return first.domain;
+        return fallback;
     };
     let l0 = panels.iter().map(|p| p.l0).fold(0.0, f64::max);
     let side = (x1 - x0).max(y1 - y0);

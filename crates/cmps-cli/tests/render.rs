@@ -1,6 +1,8 @@
-//! `cmps render`: the pictures of a tiny dam-break run, decoded and checked pixel by pixel
-//! (size, fluid where the fluid is and nowhere else, the colour bar, montage layout), and the
-//! exit code and message of every kind of bad input.
+//! `cmps render`: the pictures of a tiny dam-break run and of a tiny 3D tank, decoded and
+//! checked pixel by pixel against the particles' known positions (size, fluid where the fluid
+//! projects and nowhere else, views painted far to near and darker farther back, slices in the
+//! plane's axes, the colour bar, montage layout), and the exit code and message of every kind of
+//! bad input.
 
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -12,6 +14,22 @@ use cmps_test_support::cmps;
 
 /// End of the tiny run [s]: three frames (output interval 0.01 s) of a coarse dam break.
 const END: f64 = 0.02;
+
+/// End of the tiny 3D run [s]: two frames (t = 0 and the end) of still water in a tank.
+const END_3D: f64 = 0.002;
+/// Spacing of the tiny 3D run [m] (`particles.spacing` of cases/hydrostatic_3d.toml).
+const L0_3D: f64 = 0.02;
+
+/// One run of cases/hydrostatic_3d.toml (1 200 fluid particles), shared by the 3D tests.
+fn tiny_run_3d() -> &'static Path {
+    static RUN: OnceLock<PathBuf> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let out = temp_dir("run3d");
+        let status = run_case(cmps!(), "hydrostatic_3d.toml", &out).args(["--end", &END_3D.to_string(), "--quiet"]).status().unwrap();
+        assert!(status.success(), "the tiny 3D run failed");
+        out
+    })
+}
 
 /// One coarse dam-break run, shared by the tests of this file.
 fn tiny_run() -> &'static Path {
@@ -71,13 +89,23 @@ struct Panel {
 }
 
 impl Panel {
-    /// Pixel (column, row) holding the point (x, y) [m].
-    fn pixel(&self, x: f64, y: f64) -> (usize, usize) {
+    /// The point (x, y) [m] in continuous pixel coordinates.
+    fn point(&self, x: f64, y: f64) -> (f64, f64) {
         let [xmin, xmax, ymin, ymax] = self.window;
         let [x0, x1, y0, y1] = self.pixels;
-        let px = x0 + (x - xmin) / (xmax - xmin) * (x1 - x0);
-        let py = y0 + (ymax - y) / (ymax - ymin) * (y1 - y0);
+        (x0 + (x - xmin) / (xmax - xmin) * (x1 - x0), y0 + (ymax - y) / (ymax - ymin) * (y1 - y0))
+    }
+
+    /// Pixel (column, row) holding the point (x, y) [m].
+    fn pixel(&self, x: f64, y: f64) -> (usize, usize) {
+        let (px, py) = self.point(x, y);
         (px.floor() as usize, py.floor() as usize)
+    }
+
+    /// Whether pixel (x, y) lies inside the panel's plot.
+    fn contains(&self, x: usize, y: usize) -> bool {
+        let [x0, x1, y0, y1] = self.pixels;
+        (x as f64) >= x0 && (x as f64) < x1 && (y as f64) >= y0 && (y as f64) < y1
     }
 }
 
@@ -112,6 +140,7 @@ fn last_frame(dir: &Path) -> FrameData {
 /// The colours `render` uses (render/colour.rs).
 const FLUID: [u8; 3] = [31, 119, 180];
 const WALL: [u8; 3] = [128, 128, 128];
+const DUMMY: [u8; 3] = [200, 200, 200];
 const VIRIDIS_LOW: [u8; 3] = [68, 1, 84];
 const VIRIDIS_HIGH: [u8; 3] = [253, 231, 37];
 /// Pixels a disc may reach beyond its particle's centre: radius l0/2 (at least 1 px) plus the
@@ -288,15 +317,256 @@ fn bad_inputs_exit_2_with_a_message() {
     assert!(!Path::new(png).exists(), "no picture is written on bad input");
 }
 
+/// A fluid pixel of a view: blue well above red. Fluid coloured by kind is [31, 119, 180]
+/// darkened by depth and towards the rim (every channel scaled alike); walls are grey, the
+/// background white, text black, so none of them passes.
+fn bluish(rgb: [u8; 3]) -> bool {
+    rgb[2] as i32 >= rgb[0] as i32 + BLUISH_MARGIN
+}
+/// Blue above red in the darkest fluid a view draws (the farthest particle's rim, about a third
+/// of [31, 119, 180]): 40; grey walls and white have 0.
+const BLUISH_MARGIN: i32 = 30;
+
+/// Asserts that the fluid pixels of `panel` are the discs of the fluid particles drawn at the
+/// picture coordinates `placed` [m]: every particle's centre pixel passes `is_fluid`, and every
+/// pixel of the plot that passes it lies within a disc's reach of a particle's centre.
+fn fluid_lies_where_it_projects(image: &Image, panel: &Panel, placed: &[[f64; 2]], l0: f64, is_fluid: impl Fn([u8; 3]) -> bool, what: &str) {
+    assert!(!placed.is_empty(), "{what}: no fluid particle to check");
+    let reach = reach_px(l0, panel);
+    let mut allowed = vec![false; image.width * image.height];
+    for p in placed {
+        let (px, py) = panel.point(p[0], p[1]);
+        let (x, y) = (px.floor() as usize, py.floor() as usize);
+        assert!(is_fluid(image.at(x, y)), "{what}: fluid particle at ({}, {}) m shows {:?} at pixel ({x}, {y})", p[0], p[1], image.at(x, y));
+        let r = reach.ceil() as i64;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (qx, qy) = (x as i64 + dx, y as i64 + dy);
+                let d = ((qx as f64 + 0.5 - px).powi(2) + (qy as f64 + 0.5 - py).powi(2)).sqrt();
+                if qx >= 0 && qy >= 0 && (qx as usize) < image.width && (qy as usize) < image.height && d <= reach {
+                    allowed[qy as usize * image.width + qx as usize] = true;
+                }
+            }
+        }
+    }
+    for y in 0..image.height {
+        for x in (0..image.width).filter(|&x| panel.contains(x, y)) {
+            if is_fluid(image.at(x, y)) {
+                assert!(allowed[y * image.width + x], "{what}: fluid colour {:?} at pixel ({x}, {y}), beyond every fluid disc", image.at(x, y));
+            }
+        }
+    }
+}
+
+/// Renders `args` (plus the output) and returns the one panel and the image.
+fn render_one(args: &[&str], name: &str) -> (Panel, Image, String) {
+    let png = temp_dir(name).join("picture.png");
+    let output = render(&[args, &["-o", png.to_str().unwrap()]].concat());
+    assert!(output.status.success(), "cmps render {}: {}", args.join(" "), stderr(&output));
+    let out = stdout(&output);
+    let mut panels = panels(&out);
+    assert_eq!(panels.len(), 1, "{out}");
+    (panels.remove(0), Image::read(&png), out)
+}
+
+/// The fluid particles' positions in a frame.
+fn fluid_positions(frame: &FrameData) -> Vec<[f64; 3]> {
+    frame.position.iter().zip(&frame.kind).filter(|(_, k)| **k == 0).map(|(p, _)| *p).collect()
+}
+
+/// The picture coordinates of a view from (azimuth, elevation) in degrees, as the README defines
+/// them: right = (cos φ, sin φ, 0), up = (−sin θ sin φ, sin θ cos φ, cos θ).
+fn view_coordinates(azimuth: f64, elevation: f64, p: [f64; 3]) -> [f64; 2] {
+    let (sp, cp) = azimuth.to_radians().sin_cos();
+    let (st, ct) = elevation.to_radians().sin_cos();
+    [cp * p[0] + sp * p[1], -st * sp * p[0] + st * cp * p[1] + ct * p[2]]
+}
+
 #[test]
-fn a_3d_run_is_refused() {
-    let out = temp_dir("3d");
-    let status = run_case(cmps!(), "hydrostatic_3d.toml", &out).args(["--end", "0.002", "--quiet"]).status().unwrap();
-    assert!(status.success());
-    let png = out.join("x.png");
-    let output = render(&[out.to_str().unwrap(), "--time", "0", "-o", png.to_str().unwrap()]);
-    assert_eq!(output.status.code(), Some(2));
-    assert!(stderr(&output).contains("2D runs only"), "{}", stderr(&output));
+fn a_3d_view_shows_the_fluid_where_it_projects() {
+    let dir = tiny_run_3d();
+    let frame = last_frame(dir);
+    let fluid = fluid_positions(&frame);
+    let end = END_3D.to_string();
+    // The named views, with their axes written out, and the default view (no --view) by formula.
+    let views: [(Option<&str>, Box<dyn Fn([f64; 3]) -> [f64; 2]>); 5] = [
+        (Some("0,0"), Box::new(|p| [p[0], p[2]])),
+        (Some("90,0"), Box::new(|p| [p[1], p[2]])),
+        (Some("0,90"), Box::new(|p| [p[0], p[1]])),
+        (Some("-120,-40"), Box::new(|p| view_coordinates(-120.0, -40.0, p))),
+        (None, Box::new(|p| view_coordinates(30.0, 20.0, p))),
+    ];
+    for (view, project) in views {
+        let mut args = vec![dir.to_str().unwrap(), "--time", &end, "--color", "kind", "--width", "600"];
+        if let Some(view) = view {
+            args.extend(["--view", view]);
+        }
+        let (panel, image, out) = render_one(&args, "view");
+        let expected = format!("view from azimuth {}", view.unwrap_or("30,20").split(',').next().unwrap());
+        assert!(out.contains(&expected), "{out}");
+        let placed: Vec<[f64; 2]> = fluid.iter().map(|&p| project(p)).collect();
+        fluid_lies_where_it_projects(&image, &panel, &placed, L0_3D, bluish, &format!("view {view:?}"));
+    }
+}
+
+#[test]
+fn a_3d_view_paints_far_to_near() {
+    let dir = tiny_run_3d();
+    let frame = last_frame(dir);
+    let end = END_3D.to_string();
+    let fluid: Vec<usize> = (0..frame.len()).filter(|&i| frame.kind[i] == 0).collect();
+    let z = |i: usize| frame.position[i][2];
+    let (bottom, top) = fluid.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| (lo.min(z(i)), hi.max(z(i))));
+    // From above only the top layer of water shows, from below only the bottom layer. Pressure
+    // rises with depth, so the top layer is the low end of viridis (blue above green) and the
+    // bottom layer the high end (green above blue): channel orders that darkening keeps.
+    for (view, layer_z, blue_over_green) in [("0,90", top, true), ("0,-90", bottom, false)] {
+        let args = [dir.to_str().unwrap(), "--time", &end, "--view", view, "--width", "600"];
+        let (panel, image, out) = render_one(&args, "depth");
+        let range = numbers(out.lines().find(|l| l.starts_with("pressure [Pa] from")).unwrap());
+        let layer: Vec<usize> = fluid.iter().copied().filter(|&i| (z(i) - layer_z).abs() < 0.5 * L0_3D).collect();
+        assert!(layer.len() >= 50, "{} particles in the layer at z = {layer_z}", layer.len());
+        for &i in &layer {
+            let s = (frame.pressure[i] - range[0]) / (range[1] - range[0]);
+            assert!(if blue_over_green { s < 0.35 } else { s > 0.65 }, "particle {i}: pressure {} at s = {s}", frame.pressure[i]);
+            let [x, y] = view_coordinates(0.0, if blue_over_green { 90.0 } else { -90.0 }, frame.position[i]);
+            let (px, py) = panel.pixel(x, y);
+            let rgb = image.at(px, py);
+            assert_eq!(rgb[2] > rgb[1], blue_over_green, "view {view}: particle {i} at z = {} shows {rgb:?}", z(i));
+        }
+    }
+}
+
+#[test]
+fn a_3d_view_is_darker_farther_back() {
+    let dir = tiny_run_3d();
+    let frame = last_frame(dir);
+    let end = END_3D.to_string();
+    let args = [dir.to_str().unwrap(), "--time", &end, "--color", "kind", "--width", "600"];
+    let (panel, image, _) = render_one(&args, "shade");
+    // The water's surface seen from the default view, 30° round from the front and 20° above:
+    // its nearest and farthest particles (towards the viewer e = (cos θ sin φ, −cos θ cos φ, sin θ)).
+    let (st, ct) = 20f64.to_radians().sin_cos();
+    let (sp, cp) = 30f64.to_radians().sin_cos();
+    let e = [ct * sp, -ct * cp, st];
+    let top = frame.position.iter().zip(&frame.kind).filter(|(_, k)| **k == 0).map(|(p, _)| p[2]).fold(f64::NEG_INFINITY, f64::max);
+    let surface: Vec<[f64; 3]> = fluid_positions(&frame).into_iter().filter(|p| (p[2] - top).abs() < 0.5 * L0_3D).collect();
+    let toward = |p: &[f64; 3]| p[0] * e[0] + p[1] * e[1] + p[2] * e[2];
+    let nearest = surface.iter().max_by(|a, b| toward(a).total_cmp(&toward(b))).unwrap();
+    let farthest = surface.iter().min_by(|a, b| toward(a).total_cmp(&toward(b))).unwrap();
+    let shade = |p: &[f64; 3]| {
+        let [x, y] = view_coordinates(30.0, 20.0, *p);
+        let (px, py) = panel.pixel(x, y);
+        image.at(px, py)
+    };
+    let (near, far) = (shade(nearest), shade(farthest));
+    assert!(near.iter().zip(&far).all(|(n, f)| n > f), "nearest surface particle {near:?}, farthest {far:?}");
+    // Darkened, not recoloured: every channel is the fluid colour's times one factor.
+    for rgb in [near, far] {
+        let factor = rgb[2] as f64 / FLUID[2] as f64;
+        let off = (0..3).map(|k| (rgb[k] as f64 - factor * FLUID[k] as f64).abs()).fold(0.0, f64::max);
+        assert!(off <= SHADE_LEVELS, "{rgb:?} is not a shade of {FLUID:?} ({off} levels off)");
+    }
+}
+/// A shaded pixel is rounded to whole levels three times (the centre's colour, the rim's, their
+/// mix), half a level each: 1.5 levels, and half a level of margin.
+const SHADE_LEVELS: f64 = 2.0;
+
+#[test]
+fn a_slice_draws_the_layer_in_the_planes_axes() {
+    let dir = tiny_run_3d();
+    let frame = last_frame(dir);
+    let end = END_3D.to_string();
+    let fluid = fluid_positions(&frame);
+    // Planes through the middle layer of the water along each axis.
+    let middle = |axis: usize| {
+        let (lo, hi) = fluid.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[axis]), hi.max(p[axis])));
+        let mid = 0.5 * (lo + hi);
+        fluid.iter().map(|p| p[axis]).min_by(|a, b| (a - mid).abs().total_cmp(&(b - mid).abs())).unwrap()
+    };
+    for (axis, name, plane) in [(0, "x", [1, 2]), (1, "y", [0, 2]), (2, "z", [0, 1])] {
+        let value = middle(axis);
+        let slice = format!("{name}={value}");
+        let args = [dir.to_str().unwrap(), "--time", &end, "--slice", &slice, "--color", "kind", "--width", "600"];
+        let (panel, image, out) = render_one(&args, "slice");
+        let held: Vec<usize> = (0..frame.len()).filter(|&i| (frame.position[i][axis] - value).abs() < 0.5 * L0_3D).collect();
+        assert!(out.contains(&format!(", {} particles;", held.len())), "{} particles in the layer: {out}", held.len());
+        let at = |i: usize| [frame.position[i][plane[0]], frame.position[i][plane[1]]];
+        let placed: Vec<[f64; 2]> = held.iter().copied().filter(|&i| frame.kind[i] == 0).map(at).collect();
+        // A slice is a flat picture: fluid in the exact kind colour, no shading.
+        fluid_lies_where_it_projects(&image, &panel, &placed, L0_3D, |rgb| rgb == FLUID, &format!("slice {slice}"));
+        let walls: Vec<usize> = held.iter().copied().filter(|&i| frame.kind[i] == 1).collect();
+        let seen = walls.iter().filter(|&&i| {
+            let [x, y] = at(i);
+            let (px, py) = panel.pixel(x, y);
+            image.at(px, py) == WALL
+        });
+        assert!(seen.count() as f64 >= WALL_VISIBLE * walls.len() as f64, "slice {slice}: the walls of the layer show");
+        assert!(!walls.is_empty(), "slice {slice} cuts the tank's walls");
+    }
+}
+
+#[test]
+fn a_3d_montage_shares_one_view() {
+    let dir = tiny_run_3d().to_str().unwrap().to_string();
+    let grid = format!("{dir},{dir}");
+    let png = temp_dir("montage3d").join("m.png");
+    for projection in [["--view", "-30,25"], ["--slice", "y=0.11"]] {
+        let output = render(&[&["--grid", &grid, "--times", "0,0.002", "--width", "700"][..], &projection, &["-o", png.to_str().unwrap()]].concat());
+        assert!(output.status.success(), "{}", stderr(&output));
+        let out = stdout(&output);
+        let panels = panels(&out);
+        assert!(out.contains("2 x 2 panels") && panels.len() == 4, "{out}");
+        assert!(panels.iter().all(|p| p.window == panels[0].window && p.pixels[1] - p.pixels[0] == panels[0].pixels[1] - panels[0].pixels[0]));
+        assert!(out.contains(if projection[0] == "--view" { "view from azimuth -30 deg, elevation 25 deg" } else { "slice y = 0.11 m" }), "{out}");
+        assert_eq!(Image::read(&png).width, 700);
+    }
+}
+
+#[test]
+fn walls_none_draws_the_fluid_alone() {
+    let dir = tiny_run();
+    let end = END.to_string();
+    let (panel, image, _) = render_one(&[dir.to_str().unwrap(), "--time", &end, "--color", "kind", "--walls", "none"], "nowalls");
+    let grey = (0..image.height).flat_map(|y| (0..image.width).map(move |x| (x, y))).filter(|&(x, y)| panel.contains(x, y));
+    assert_eq!(grey.filter(|&(x, y)| [WALL, DUMMY].contains(&image.at(x, y))).count(), 0, "a wall or dummy pixel with --walls none");
+    let frame = last_frame(dir);
+    let fluid: Vec<[f64; 2]> = fluid_positions(&frame).iter().map(|p| [p[0], p[1]]).collect();
+    fluid_lies_where_it_projects(&image, &panel, &fluid, L0, |rgb| rgb == FLUID, "--walls none");
+}
+
+#[test]
+fn bad_3d_options_exit_2_naming_the_option() {
+    let dir3 = tiny_run_3d().to_str().unwrap().to_string();
+    let dir2 = tiny_run().to_str().unwrap().to_string();
+    let scratch = temp_dir("bad3d");
+    let png = scratch.join("x.png");
+    let png = png.to_str().unwrap();
+    let grid = format!("{dir2},{dir3}");
+    let cases: Vec<(Vec<&str>, &[&str])> = vec![
+        (vec![&dir3, "--time", "0", "--slice", "w=0.1", "-o", png], &["--slice", "not x, y or z"]),
+        (vec![&dir3, "--time", "0", "--slice", "y=abc", "-o", png], &["--slice", "not a number"]),
+        (vec![&dir3, "--time", "0", "--slice", "y0.1", "-o", png], &["--slice", "AXIS=VALUE"]),
+        (vec![&dir3, "--time", "0", "--slice", "y=5", "-o", png], &["--slice", "holds no particle"]),
+        (vec![&dir2, "--time", "0", "--slice", "y=0.1", "-o", png], &["--slice", "3D run"]),
+        (vec![&dir3, "--time", "0", "--view", "30", "-o", png], &["--view"]),
+        (vec![&dir3, "--time", "0", "--view", "0,95", "-o", png], &["--view", "elevation"]),
+        (vec![&dir3, "--time", "0", "--view", "a,b", "-o", png], &["--view"]),
+        (vec![&dir2, "--time", "0", "--view", "30,20", "-o", png], &["--view", "3D run"]),
+        (vec![&dir3, "--time", "0", "--view", "0,0", "--slice", "y=0.1", "-o", png], &["--view", "--slice"]),
+        (vec![&dir3, "--time", "0", "--walls", "glass", "-o", png], &["--walls", "glass"]),
+        (vec!["--grid", &grid, "--times", "0", "-o", png], &["--grid", "one dimension"]),
+    ];
+    for (args, expected) in cases {
+        let output = render(&args);
+        let (command, message) = (args.join(" "), stderr(&output));
+        assert_eq!(output.status.code(), Some(2), "exit code of `cmps render {command}`: {message}");
+        for e in expected {
+            assert!(message.contains(e), "`cmps render {command}` says `{message}`, not naming `{e}`");
+        }
+        assert!(!message.contains("panicked"), "{message}");
+    }
+    assert!(!Path::new(png).exists(), "no picture is written on bad input");
 }
 
 /// `cmps render … | head -1`: the reader closes the pipe before the summary lines are printed.

@@ -7,7 +7,7 @@ use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use cmps_core::Error;
 use cmps_core::io::OutputError;
 
-use super::colour::Rgb;
+use super::colour::{Rgb, mix};
 
 /// A pixel rectangle, half-open: `x0 <= x < x1`, `y0 <= y < y1` (y down).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -85,6 +85,13 @@ impl Canvas {
     /// (pixel (i, j) covers [i, i+1) × [j, j+1)), edge anti-aliased over one pixel, drawn only
     /// inside `clip`.
     pub fn disc(&mut self, cx: f64, cy: f64, r: f64, colour: Rgb, clip: Rect) {
+        self.ball(cx, cy, r, colour, colour, clip);
+    }
+
+    /// A [`disc`](Self::disc) shaded as a ball: `centre` at the centre, turning into `rim` as
+    /// (d/r)² at the distance d from the centre, so that overlapping discs stay apart and a
+    /// surface of them shows its particles.
+    pub fn ball(&mut self, cx: f64, cy: f64, r: f64, centre: Rgb, rim: Rgb, clip: Rect) {
         let reach = r + 0.5;
         let x0 = ((cx - reach).floor() as i64).max(clip.x0);
         let x1 = ((cx + reach).ceil() as i64).min(clip.x1);
@@ -93,6 +100,7 @@ impl Canvas {
         for y in y0..y1 {
             for x in x0..x1 {
                 let d = ((x as f64 + 0.5 - cx).powi(2) + (y as f64 + 0.5 - cy).powi(2)).sqrt();
+                let colour = if rim == centre { centre } else { mix(centre, rim, (d / r).powi(2).min(1.0)) };
                 self.blend(x, y, colour, (r + 0.5 - d).clamp(0.0, 1.0) as f32);
             }
         }

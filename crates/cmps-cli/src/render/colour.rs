@@ -27,6 +27,11 @@ pub fn kind_colour(kind: Kind) -> Rgb {
     }
 }
 
+/// `a` mixed towards `b` by the fraction `t` in [0, 1].
+pub fn mix(a: Rgb, b: Rgb, t: f64) -> Rgb {
+    std::array::from_fn(|k| (a[k] as f64 + t * (b[k] as f64 - a[k] as f64)).round() as u8)
+}
+
 /// Viridis at `s` in [0, 1] (clamped); NaN gives [`NOT_FINITE`].
 pub fn viridis(s: f64) -> Rgb {
     if s.is_nan() {
@@ -35,8 +40,7 @@ pub fn viridis(s: f64) -> Rgb {
     let x = s.clamp(0.0, 1.0) * (VIRIDIS.len() - 1) as f64;
     let i = (x.floor() as usize).min(VIRIDIS.len() - 2);
     let t = x - i as f64;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
-    std::array::from_fn(|k| (a[k] as f64 + t * (b[k] as f64 - a[k] as f64)).round() as u8)
+    mix(VIRIDIS[i], VIRIDIS[i + 1], t)
 }
 
 /// Matplotlib's viridis (van der Walt & Smith, CC0), 256 samples rounded to 8 bits.

@@ -1,5 +1,9 @@
 //! Layout and drawing of a picture: a grid of panels (one frame each, particles as discs), each
 //! with a caption, and one colour bar (or, for kinds, a legend) on the right.
+//!
+//! Fluid is painted over walls and dummies. A flat frame (a 2D run, a slice) paints dummies, then
+//! walls, then fluid; a view of a 3D run paints the walls and dummies far to near, then the fluid
+//! far to near, each particle darkened by its depth ([`DEPTH_CUE`]) so the 3D shape reads.
 
 use cmps_core::Error;
 use cmps_core::model::particles::Kind;
@@ -25,12 +29,52 @@ pub struct Picture {
     /// [xmin, xmax, ymin, ymax] [m], shared by every panel.
     pub window: [f64; 4],
     pub quantity: Quantity,
+    pub walls: Walls,
     /// Colour scale [lo, hi] (lo < hi), ignored for [`Quantity::Kind`].
     pub range: (f64, f64),
     pub title: Option<String>,
     /// Image width [px].
     pub width: u32,
 }
+
+/// How walls and dummies are drawn (always under the fluid).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Walls {
+    /// In their kind colours, grey and light grey: the default of 2D runs and slices.
+    Solid,
+    /// The wall layer alone (no dummies), paled towards white: a backdrop that does not compete
+    /// with the fluid, the default of 3D views, where solid walls and dummies in front of and
+    /// around the fluid would frame it in a thick grey block.
+    Faint,
+    /// Not drawn: the fluid alone.
+    #[value(name = "none")]
+    Hidden,
+}
+
+impl Walls {
+    /// Whether particles of `kind` are drawn.
+    pub fn draws(self, kind: Kind) -> bool {
+        match self {
+            Walls::Solid => true,
+            Walls::Faint => kind != Kind::Dummy,
+            Walls::Hidden => kind == Kind::Fluid,
+        }
+    }
+
+}
+
+/// How far faint walls are mixed towards white: light enough to read as a backdrop, dark enough
+/// that the tank's outline shows against the white picture.
+const FAINT: f64 = 0.6;
+
+/// How much darker the farthest particle of a view is than the nearest (a fraction of its
+/// colour; depths between darken in proportion): enough that the far side of a tank reads as
+/// behind the near side, little enough that the colours stay recognisable against the colour bar.
+pub const DEPTH_CUE: f64 = 0.45;
+
+/// How much darker a view's particle is at its rim than at its centre ([`Canvas::ball`]): the
+/// discs of a surface stay apart, so its particles and the edges between faces show.
+const RIM: f64 = 0.35;
 
 /// Largest image height drawn [px]: a window far taller than wide at a large width would
 /// otherwise ask for gigabytes.
@@ -103,36 +147,52 @@ pub fn draw(picture: &Picture, face: &Typeface) -> Result<(Canvas, Vec<Rect>), E
     Ok((canvas, plots))
 }
 
-/// The particles of one panel as discs, dummy then wall then fluid (fluid on top), clipped to `plot`.
+/// The particles of one panel as discs, fluid on top (see the module doc), clipped to `plot`.
 fn draw_particles(canvas: &mut Canvas, picture: &Picture, panel: &Panel, plot: Rect) {
     let [xmin, xmax, ymin, ymax] = picture.window;
     let (sx, sy) = (plot.width() as f64 / (xmax - xmin), plot.height() as f64 / (ymax - ymin));
     let radius = (0.5 * panel.l0 * sx).max(MIN_RADIUS);
     let frame = &panel.frame;
-    let layer = |kind: Kind| match kind {
-        Kind::Dummy => 0,
-        Kind::Wall => 1,
-        Kind::Fluid => 2,
+    // The frame holds a view's particles far to near: one pass per layer keeps that order.
+    let sorted = frame.depth.is_some();
+    let layer = |kind: Kind| match (kind, sorted) {
+        (Kind::Fluid, _) => 2,
+        (_, true) | (Kind::Wall, false) => 1,
+        (Kind::Dummy, false) => 0,
     };
     for pass in 0..3 {
-        for i in (0..frame.position.len()).filter(|&i| layer(frame.kind[i]) == pass) {
+        for i in (0..frame.position.len()).filter(|&i| layer(frame.kind[i]) == pass && picture.walls.draws(frame.kind[i])) {
             let [x, y] = frame.position[i];
             let cx = plot.x0 as f64 + (x - xmin) * sx;
             let cy = plot.y0 as f64 + (ymax - y) * sy;
-            canvas.disc(cx, cy, radius, particle_colour(picture, frame.kind[i], frame.value[i]), plot);
+            let shade = |darkness| particle_colour(picture, frame.kind[i], frame.value[i], darkness);
+            match &frame.depth {
+                Some(depth) => {
+                    let darkness = DEPTH_CUE * depth[i];
+                    canvas.ball(cx, cy, radius, shade(darkness), shade(1.0 - (1.0 - darkness) * (1.0 - RIM)), plot);
+                }
+                None => canvas.disc(cx, cy, radius, shade(0.0), plot),
+            }
         }
     }
 }
 
-fn particle_colour(picture: &Picture, kind: Kind, value: f64) -> Rgb {
-    if picture.quantity == Quantity::Kind || kind != Kind::Fluid {
-        return colour::kind_colour(kind);
-    }
-    if !value.is_finite() {
-        return colour::NOT_FINITE;
-    }
+/// The colour of a particle of `kind` carrying `value`, mixed towards black by the fraction
+/// `darkness` (0 in a flat picture); a faint wall is paled after, so it stays light at any depth.
+fn particle_colour(picture: &Picture, kind: Kind, value: f64, darkness: f64) -> Rgb {
     let (lo, hi) = picture.range;
-    colour::viridis((value - lo) / (hi - lo))
+    let base = if picture.quantity == Quantity::Kind || kind != Kind::Fluid {
+        colour::kind_colour(kind)
+    } else if !value.is_finite() {
+        colour::NOT_FINITE
+    } else {
+        colour::viridis((value - lo) / (hi - lo))
+    };
+    let shaded = colour::mix(base, colour::BLACK, darkness);
+    match (picture.walls, kind) {
+        (Walls::Faint, Kind::Wall) => colour::mix(shaded, colour::WHITE, FAINT),
+        _ => shaded,
+    }
 }
 
 /// The colour bar with its tick labels and caption, or for kinds a legend; sized before layout.
@@ -148,18 +208,28 @@ struct ColourScale {
 
 const KINDS: [(Kind, &str); 3] = [(Kind::Fluid, "fluid"), (Kind::Wall, "wall"), (Kind::Dummy, "dummy")];
 
+/// The kinds in the legend: those drawn.
+fn legend_kinds(walls: Walls) -> &'static [(Kind, &'static str)] {
+    match walls {
+        Walls::Solid => &KINDS,
+        Walls::Faint => &KINDS[..2],
+        Walls::Hidden => &KINDS[..1],
+    }
+}
+
 impl ColourScale {
     fn new(picture: &Picture, face: &Typeface, f: f64) -> Self {
         let px = |k: f64| (k * f).round() as i64;
         let caption_w = face.width(picture.quantity.caption(), f).ceil() as i64;
         if picture.quantity == Quantity::Kind {
-            let names = KINDS.iter().map(|(_, n)| face.width(n, f).ceil() as i64).max().unwrap_or(0);
+            let kinds = legend_kinds(picture.walls);
+            let names = kinds.iter().map(|(_, n)| face.width(n, f).ceil() as i64).max().unwrap_or(0);
             let legend_w = px(1.5) + names;
             return Self {
                 f,
                 width: px(1.0) + legend_w.max(caption_w),
                 bar_w: px(1.0),
-                min_height: px(1.6) * KINDS.len() as i64,
+                min_height: px(1.6) * kinds.len() as i64,
                 labels: Vec::new(),
             };
         }
@@ -176,10 +246,10 @@ impl ColourScale {
         let caption_baseline = (bar.y0 - px(0.45)) as f64;
         face.draw(canvas, picture.quantity.caption(), bar.x0 as f64, caption_baseline, f, colour::BLACK);
         if picture.quantity == Quantity::Kind {
-            for (k, (kind, name)) in KINDS.iter().enumerate() {
+            for (k, (kind, name)) in legend_kinds(picture.walls).iter().enumerate() {
                 let y = bar.y0 + px(0.3) + k as i64 * px(1.6);
                 let swatch = Rect::new(bar.x0, y, px(1.0), px(1.0));
-                canvas.fill_rect(swatch, colour::kind_colour(*kind));
+                canvas.fill_rect(swatch, particle_colour(picture, *kind, 0.0, 0.0));
                 canvas.outline_rect(swatch, colour::FRAME);
                 let baseline = (y as f64 + 0.5 * px(1.0) as f64 + 0.5 * face.cap_height(f)).round();
                 face.draw(canvas, name, (bar.x0 + px(1.5)) as f64, baseline, f, colour::BLACK);
