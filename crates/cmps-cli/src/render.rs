@@ -31,8 +31,8 @@ use self::view::{DEFAULT_VIEW, View};
 #[command(after_help = "Examples:\n  \
     cmps render out/db --time 0.4 --color pressure -o db.png\n  \
     cmps render --grid out/mps,out/cmps --times 0.2,0.4 --labels MPS,CMPS -o montage.png\n  \
-    cmps render out/tank3d --time 0.3 --view 30,20 -o view.png        (a 3D run, seen from a direction)\n  \
-    cmps render out/tank3d --time 0.3 --slice y=0.15 -o slice.png     (a 3D run, cut by the plane y = 0.15 m)")]
+    cmps render out/hydrostatic_box_3d --time 0.3 --view 30,20 -o view.png     (3D: seen from a direction)\n  \
+    cmps render out/hydrostatic_box_3d --time 0.3 --slice y=0.1375 -o slice.png (3D: the layer about y = 0.1375 m)")]
 pub struct RenderArgs {
     /// Output directory of `cmps run` (DIR/particles.vtkhdf, DIR/case.toml). Or use --grid.
     #[arg(conflicts_with = "grid")]
@@ -61,7 +61,8 @@ pub struct RenderArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "AZIMUTH,ELEVATION", conflicts_with = "slice")]
     view: Option<String>,
     /// A 3D run cut by the plane AXIS = VALUE [m] (AXIS x, y or z): the particles within half a
-    /// spacing of it, drawn as a 2D picture in the other two axes (x: y and z; y: x and z; z: x and y).
+    /// spacing of it (VALUE - l0/2 <= AXIS < VALUE + l0/2, one lattice layer), drawn as a 2D
+    /// picture in the other two axes (x: y right, z up; y: x and z; z: x and y).
     #[arg(long, allow_hyphen_values = true, value_name = "AXIS=VALUE")]
     slice: Option<String>,
     /// How walls and dummies are drawn under the fluid [default: solid in 2D runs and slices,
@@ -188,8 +189,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
                 eprintln!("note: {note}");
             }
             let frame = runs[run].frame(index, args.color, &projection)?;
-            if matches!(projection, Projection::Slice(_)) && frame.position.is_empty()
-            {
+            if matches!(projection, Projection::Slice(_)) && frame.position.is_empty() {
                 return Err(input(
                     "--slice",
                     format!(

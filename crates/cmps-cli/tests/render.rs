@@ -328,20 +328,24 @@ fn bluish(rgb: [u8; 3]) -> bool {
 const BLUISH_MARGIN: i32 = 30;
 
 /// Asserts that the fluid pixels of `panel` are the discs of the fluid particles drawn at the
-/// picture coordinates `placed` [m]: every particle's centre pixel passes `is_fluid`, and every
-/// pixel of the plot that passes it lies within a disc's reach of a particle's centre.
+/// picture coordinates `placed` [m]: every particle's centre pixel in the plot passes
+/// `is_fluid`, and every pixel of the plot that passes it lies within a disc's reach of a
+/// particle's centre.
 fn fluid_lies_where_it_projects(image: &Image, panel: &Panel, placed: &[[f64; 2]], l0: f64, is_fluid: impl Fn([u8; 3]) -> bool, what: &str) {
     assert!(!placed.is_empty(), "{what}: no fluid particle to check");
     let reach = reach_px(l0, panel);
     let mut allowed = vec![false; image.width * image.height];
     for p in placed {
         let (px, py) = panel.point(p[0], p[1]);
-        let (x, y) = (px.floor() as usize, py.floor() as usize);
-        assert!(is_fluid(image.at(x, y)), "{what}: fluid particle at ({}, {}) m shows {:?} at pixel ({x}, {y})", p[0], p[1], image.at(x, y));
+        let (x, y) = (px.floor() as i64, py.floor() as i64);
+        if x >= 0 && y >= 0 && panel.contains(x as usize, y as usize) {
+            let rgb = image.at(x as usize, y as usize);
+            assert!(is_fluid(rgb), "{what}: fluid particle at ({}, {}) m shows {rgb:?} at pixel ({x}, {y})", p[0], p[1]);
+        }
         let r = reach.ceil() as i64;
         for dy in -r..=r {
             for dx in -r..=r {
-                let (qx, qy) = (x as i64 + dx, y as i64 + dy);
+                let (qx, qy) = (x + dx, y + dy);
                 let d = ((qx as f64 + 0.5 - px).powi(2) + (qy as f64 + 0.5 - py).powi(2)).sqrt();
                 if qx >= 0 && qy >= 0 && (qx as usize) < image.width && (qy as usize) < image.height && d <= reach {
                     allowed[qy as usize * image.width + qx as usize] = true;
@@ -374,6 +378,9 @@ fn fluid_positions(frame: &FrameData) -> Vec<[f64; 3]> {
     frame.position.iter().zip(&frame.kind).filter(|(_, k)| **k == 0).map(|(p, _)| *p).collect()
 }
 
+/// Where a 3D point is drawn: its picture coordinates [m].
+type Picture = fn([f64; 3]) -> [f64; 2];
+
 /// The picture coordinates of a view from (azimuth, elevation) in degrees, as the README defines
 /// them: right = (cos φ, sin φ, 0), up = (−sin θ sin φ, sin θ cos φ, cos θ).
 fn view_coordinates(azimuth: f64, elevation: f64, p: [f64; 3]) -> [f64; 2] {
@@ -389,19 +396,27 @@ fn a_3d_view_shows_the_fluid_where_it_projects() {
     let fluid = fluid_positions(&frame);
     let end = END_3D.to_string();
     // The named views, with their axes written out, and the default view (no --view) by formula.
-    let views: [(Option<&str>, Box<dyn Fn([f64; 3]) -> [f64; 2]>); 5] = [
-        (Some("0,0"), Box::new(|p| [p[0], p[2]])),
-        (Some("90,0"), Box::new(|p| [p[1], p[2]])),
-        (Some("0,90"), Box::new(|p| [p[0], p[1]])),
-        (Some("-120,-40"), Box::new(|p| view_coordinates(-120.0, -40.0, p))),
-        (None, Box::new(|p| view_coordinates(30.0, 20.0, p))),
+    // A window in a view is in the picture's coordinates: here x from 0.05 to 0.15 m and z from
+    // 0.1 to 0.35 m of the front view, which cuts the water's left, right and bottom off.
+    let window = ["--window", "0.05,0.15,0.1,0.35"];
+    let views: [(Option<&str>, &[&str], Picture); 6] = [
+        (Some("0,0"), &[], |p| [p[0], p[2]]),
+        (Some("0,0"), &window, |p| [p[0], p[2]]),
+        (Some("90,0"), &[], |p| [p[1], p[2]]),
+        (Some("0,90"), &[], |p| [p[0], p[1]]),
+        (Some("-120,-40"), &[], |p| view_coordinates(-120.0, -40.0, p)),
+        (None, &[], |p| view_coordinates(30.0, 20.0, p)),
     ];
-    for (view, project) in views {
+    for (view, extra, project) in views {
         let mut args = vec![dir.to_str().unwrap(), "--time", &end, "--color", "kind", "--width", "600"];
         if let Some(view) = view {
             args.extend(["--view", view]);
         }
+        args.extend(extra);
         let (panel, image, out) = render_one(&args, "view");
+        if !extra.is_empty() {
+            assert_eq!(panel.window, [0.05, 0.15, 0.1, 0.35], "the window asked for");
+        }
         let expected = format!("view from azimuth {}", view.unwrap_or("30,20").split(',').next().unwrap());
         assert!(out.contains(&expected), "{out}");
         let placed: Vec<[f64; 2]> = fluid.iter().map(|&p| project(p)).collect();
@@ -478,14 +493,15 @@ fn a_slice_draws_the_layer_in_the_planes_axes() {
     let frame = last_frame(dir);
     let end = END_3D.to_string();
     let fluid = fluid_positions(&frame);
-    // Planes through the middle layer of the water along each axis.
-    let middle = |axis: usize| {
+    // Planes through the first, the middle and the last layer of the water along each axis: a
+    // layer off by one from either end would hold walls or nothing, and show.
+    let layers = |axis: usize| {
         let (lo, hi) = fluid.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[axis]), hi.max(p[axis])));
-        let mid = 0.5 * (lo + hi);
-        fluid.iter().map(|p| p[axis]).min_by(|a, b| (a - mid).abs().total_cmp(&(b - mid).abs())).unwrap()
+        let nearest = |target: f64| fluid.iter().map(|p| p[axis]).min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs())).unwrap();
+        [lo, nearest(0.5 * (lo + hi)), hi]
     };
-    for (axis, name, plane) in [(0, "x", [1, 2]), (1, "y", [0, 2]), (2, "z", [0, 1])] {
-        let value = middle(axis);
+    let planes = [(0, "x", [1, 2]), (1, "y", [0, 2]), (2, "z", [0, 1])];
+    for (axis, name, plane, value) in planes.into_iter().flat_map(|(a, n, p)| layers(a).map(|v| (a, n, p, v))) {
         let slice = format!("{name}={value}");
         let args = [dir.to_str().unwrap(), "--time", &end, "--slice", &slice, "--color", "kind", "--width", "600"];
         let (panel, image, out) = render_one(&args, "slice");

@@ -205,6 +205,20 @@ mod tests {
     }
 
     #[test]
+    fn ball_turns_from_centre_to_rim_colour_as_the_squared_radius() {
+        let mut canvas = Canvas::new(41, 41, [255; 3]);
+        let (centre, rim) = ([200, 100, 0], [0, 0, 0]);
+        // Centred on pixel (20, 20), radius 16 px: pixel (20 + k, 20) is k px from the centre.
+        canvas.ball(20.5, 20.5, 16.0, centre, rim, Rect::new(0, 0, 41, 41));
+        assert_eq!(pixel(&canvas, 20, 20), centre);
+        for k in [4usize, 8, 12] {
+            let t = (k as f64 / 16.0).powi(2);
+            let expected = [(200.0 * (1.0 - t)).round() as u8, (100.0 * (1.0 - t)).round() as u8, 0];
+            assert_eq!(pixel(&canvas, 20 + k, 20), expected, "{k} px from the centre");
+        }
+    }
+
+    #[test]
     fn text_draws_ink_inside_its_measured_box() {
         let face = Typeface::embedded().unwrap();
         let mut canvas = Canvas::new(200, 40, [255; 3]);

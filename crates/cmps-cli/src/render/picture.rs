@@ -2,8 +2,9 @@
 //! with a caption, and one colour bar (or, for kinds, a legend) on the right.
 //!
 //! Fluid is painted over walls and dummies. A flat frame (a 2D run, a slice) paints dummies, then
-//! walls, then fluid; a view of a 3D run paints the walls and dummies far to near, then the fluid
-//! far to near, each particle darkened by its depth ([`DEPTH_CUE`]) so the 3D shape reads.
+//! walls, then fluid, as flat discs. A view of a 3D run paints the walls and dummies far to near,
+//! then the fluid far to near, as balls: each particle darkened by its depth ([`DEPTH_CUE`]) and
+//! towards its rim ([`RIM`]), so the 3D shape reads; its walls are faint by default ([`Walls`]).
 
 use cmps_core::Error;
 use cmps_core::model::particles::Kind;
@@ -42,9 +43,8 @@ pub struct Picture {
 pub enum Walls {
     /// In their kind colours, grey and light grey: the default of 2D runs and slices.
     Solid,
-    /// The wall layer alone (no dummies), paled towards white: a backdrop that does not compete
-    /// with the fluid, the default of 3D views, where solid walls and dummies in front of and
-    /// around the fluid would frame it in a thick grey block.
+    /// The wall layer alone (no dummies), paled towards white: a backdrop to the fluid, the
+    /// default of 3D views (where solid walls and dummies would frame it in a thick grey block).
     Faint,
     /// Not drawn: the fluid alone.
     #[value(name = "none")]
@@ -60,7 +60,6 @@ impl Walls {
             Walls::Hidden => kind == Kind::Fluid,
         }
     }
-
 }
 
 /// How far faint walls are mixed towards white: light enough to read as a backdrop, dark enough
@@ -70,7 +69,7 @@ const FAINT: f64 = 0.6;
 /// How much darker the farthest particle of a view is than the nearest (a fraction of its
 /// colour; depths between darken in proportion): enough that the far side of a tank reads as
 /// behind the near side, little enough that the colours stay recognisable against the colour bar.
-pub const DEPTH_CUE: f64 = 0.45;
+const DEPTH_CUE: f64 = 0.45;
 
 /// How much darker a view's particle is at its rim than at its centre ([`Canvas::ball`]): the
 /// discs of a surface stay apart, so its particles and the edges between faces show.
@@ -209,12 +208,8 @@ struct ColourScale {
 const KINDS: [(Kind, &str); 3] = [(Kind::Fluid, "fluid"), (Kind::Wall, "wall"), (Kind::Dummy, "dummy")];
 
 /// The kinds in the legend: those drawn.
-fn legend_kinds(walls: Walls) -> &'static [(Kind, &'static str)] {
-    match walls {
-        Walls::Solid => &KINDS,
-        Walls::Faint => &KINDS[..2],
-        Walls::Hidden => &KINDS[..1],
-    }
+fn legend_kinds(walls: Walls) -> Vec<(Kind, &'static str)> {
+    KINDS.into_iter().filter(|(kind, _)| walls.draws(*kind)).collect()
 }
 
 impl ColourScale {
