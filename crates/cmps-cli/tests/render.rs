@@ -323,8 +323,8 @@ fn bad_inputs_exit_2_with_a_message() {
 fn bluish(rgb: [u8; 3]) -> bool {
     rgb[2] as i32 >= rgb[0] as i32 + BLUISH_MARGIN
 }
-/// Blue above red in the darkest fluid a view draws (the farthest particle's rim, about a third
-/// of [31, 119, 180]): 40; grey walls and white have 0.
+/// Blue above red in the darkest fluid a view draws, the farthest particle's rim ([31, 119, 180]
+/// times (1 − 0.45)(1 − 0.35) ≈ 0.36: [11, 43, 64]), is 53; grey walls and white have 0.
 const BLUISH_MARGIN: i32 = 30;
 
 /// Asserts that the fluid pixels of `panel` are the discs of the fluid particles drawn at the
