@@ -1,10 +1,12 @@
 //! Test support of the cmps workspace, in one place: [`CaseToml`], the case-file builder of the
-//! tests' fixtures, and [`cli`], how the `cmps` binary's integration tests spawn it.
+//! tests' fixtures, [`cli`], how the `cmps` binary's integration tests spawn it, and [`impact`],
+//! the measures of the wall-pressure validations.
 //!
 //! A dev-dependency only. It does not depend on cmps-core, so cmps-core's own unit tests can use
 //! it: the builder writes TOML text, which the caller parses with its `Case`.
 
 pub mod cli;
+pub mod impact;
 
 use std::fmt::{self, Display};
 

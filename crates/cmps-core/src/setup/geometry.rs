@@ -325,15 +325,20 @@ fn polyline_layer(vertices: &[Vector2<f64>], side: Side, offset: f64, l0: f64, s
 }
 
 /// Lattice points of an open-top tank's walls: along each axis the interior coordinates
-/// min + (k + ½)·l0 and the exterior ones (min or max) ∓ (j + ½)·l0; a point with any exterior
+/// min + (k + ½)·s and the exterior ones (min or max) ∓ (j + ½)·l0; a point with any exterior
 /// coordinate belongs to layer max(j).
+///
+/// The interior step s is l0 when the side is a whole number of spacings, and otherwise the
+/// side divided into round(side/l0) equal steps (within half a spacing of l0 over the side): a
+/// floor or wall must reach the far corner, or the water leaks through the gap left there.
 fn tank_particles<const D: usize>(tank: &Tank, l0: f64, layers: usize) -> Vec<(Vector<D>, usize)> {
     let axes: Vec<Vec<(f64, Option<usize>)>> = (0..D)
         .map(|k| {
             let (min, max) = (tank.min[k], tank.max[k]);
-            let n = ((max - min) / l0 + LATTICE_SLACK).floor() as usize;
+            let n = (((max - min) / l0).round() as usize).max(1);
+            let step = if ((max - min) / l0 - n as f64).abs() < LATTICE_SLACK { l0 } else { (max - min) / n as f64 };
             let mut coords: Vec<(f64, Option<usize>)> = (0..layers).map(|j| (min - (j as f64 + 0.5) * l0, Some(j))).collect();
-            coords.extend((0..n).map(|i| (min + (i as f64 + 0.5) * l0, None)));
+            coords.extend((0..n).map(|i| (min + (i as f64 + 0.5) * step, None)));
             if k + 1 < D {
                 coords.extend((0..layers).map(|j| (max + (j as f64 + 0.5) * l0, Some(j))));
             }
@@ -552,6 +557,30 @@ mod tests {
         let walls = particles.iter().filter(|(_, k)| *k == Kind::Wall).count();
         // Layer 0: 10 points up each side (y = −0.05 … 0.95 minus the corner) and 12 along the bottom.
         assert_eq!(walls, 10 + 12 + 10, "wall particles");
+    }
+
+    /// A tank whose length is no whole number of spacings (3.22 m at l0 = 0.05 m, 64.4 l0): the
+    /// floor's interior row is 64 equal steps that reach both walls, so no gap opens at the far
+    /// corner; a side that is a whole number (0.5 m, 10 l0) keeps the step l0 exactly.
+    #[test]
+    fn tank_floor_reaches_the_far_wall_when_the_side_is_no_whole_number_of_spacings() {
+        let (l0, length) = (0.05, 3.22);
+        let tank = Tank { min: vec![0.0, 0.0], max: vec![length, 0.5] };
+        let floor: Vec<f64> = tank_particles::<2>(&tank, l0, 1)
+            .into_iter()
+            .filter(|(x, layer)| *layer == 0 && x[1] < 0.0 && x[0] > 0.0 && x[0] < length)
+            .map(|(x, _)| x[0])
+            .collect();
+        assert_eq!(floor.len(), 64, "interior floor particles");
+        let step = length / 64.0;
+        for (i, x) in floor.iter().enumerate() {
+            assert!((x - (i as f64 + 0.5) * step).abs() < 1e-12, "floor particle {i} at x = {x}");
+        }
+        // The far wall's particle (at length + l0/2) follows the last floor particle after
+        // (step + l0)/2, within 0.3 % of a spacing: no gap.
+        assert!((length + 0.5 * l0 - floor[63] - 0.5 * (step + l0)).abs() < 1e-12, "gap at the far corner");
+        let side: Vec<f64> = tank_particles::<2>(&tank, l0, 1).into_iter().filter(|(x, _)| x[0] < 0.0 && x[1] > 0.0).map(|(x, _)| x[1]).collect();
+        assert_eq!(side, (0..10).map(|i| (i as f64 + 0.5) * l0).collect::<Vec<_>>(), "the side wall keeps the step l0");
     }
 
     /// A channel periodic in x, 0.8 m long at l0 = 0.1 m, floor at y = 0 with a bump on a

@@ -6,17 +6,38 @@
 use serde::{Deserialize, Serialize};
 
 use super::{Collision, Context, NoParameters, Operator, Stencil};
+use rayon::prelude::*;
+
 use crate::model::particles::{Kind, Vector};
 
 /// Fluid pairs approaching closer than `distance` exchange the impulse of an inelastic
 /// collision (restitution e) along their line; equal masses, so the change of i is the exact
-/// negative of that of j and momentum is kept. Against wall and dummy particles (infinite mass,
-/// moving with the wall) the fluid particle alone rebounds.
+/// negative of that of j and momentum is kept.
+///
+/// Against the wall (wall and dummy particles: infinite mass, moving with the wall) the fluid
+/// particle alone rebounds, once, along the mean direction to the solid particles within
+/// `wall_distance`, relative to their mean velocity. That reach is at least [`wall_reach`]: a
+/// wall layer on the square lattice has holes, l0·√(D − 1)/2 from their particles (0.71 l0 in
+/// 3D), and a particle crossing a layer through a hole is never nearer its particles than that;
+/// a guard at `distance` = 0.5 l0 alone lets it through (measured: the surge of SPHERIC Test 2
+/// at l0 = H/11 crossed the four layers of the far wall in 3D, and the run exploded). Near a
+/// hole, each pair's line lies almost along the wall, so pair by pair the impulses would cancel
+/// across the wall; their mean direction is the wall's normal.
 pub struct CollisionGuard {
     /// [m].
     pub distance: f64,
+    /// [m].
+    pub wall_distance: f64,
     /// e ∈ [0, 1].
     pub restitution: f64,
+}
+
+/// The guard's least reach from a wall or dummy particle, × l0: the radius l0·√(D − 1)/2 of a
+/// wall layer's holes, widened so that a particle crossing the layer through a hole's centre is
+/// caught within l0/4 of the layer (at 0.2 l0 per step, the Courant limit, it takes two steps
+/// there): √((D − 1)/4 + 1/16), 0.56 in 2D and 0.75 in 3D.
+pub fn wall_reach(dimension: usize) -> f64 {
+    ((dimension as f64 - 1.0) / 4.0 + 1.0 / 16.0).sqrt()
 }
 
 /// The parameters of [`CollisionGuard`].
@@ -40,7 +61,9 @@ impl Operator for CollisionGuard {
     type Parameters = CollisionGuardParameters;
 
     fn new<const D: usize>(parameters: Self::Parameters, context: &Context) -> Self {
-        Self { distance: parameters.collision_distance * context.l0, restitution: parameters.collision_restitution }
+        let distance = parameters.collision_distance * context.l0;
+        let wall_distance = if distance > 0.0 { distance.max(wall_reach(D) * context.l0) } else { 0.0 };
+        Self { distance, wall_distance, restitution: parameters.collision_restitution }
     }
 
     fn problems(parameters: &Self::Parameters) -> Vec<(&'static str, String)> {
@@ -62,21 +85,44 @@ impl<const D: usize> Collision<D> for CollisionGuard {
     }
 
     fn velocity_change(&mut self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>], _dt: f64, out: &mut [Vector<D>]) {
-        let d2 = self.distance * self.distance;
+        let (d2, wall_d2) = (self.distance * self.distance, self.wall_distance * self.wall_distance);
         let restitution = self.restitution;
-        stencil.sum_over_fluid(1.0, out, |i, j, du: &mut Vector<D>| {
-            let r_ij = stencil.r_ij(i, j);
-            let r2 = r_ij.norm_squared();
-            if r2 >= d2 || r2 == 0.0 {
+        out.par_iter_mut().enumerate().for_each(|(i, du)| {
+            *du = Vector::<D>::zeros();
+            if stencil.kind[i] != Kind::Fluid {
                 return;
             }
-            let e_ij = r_ij / r2.sqrt();
-            let approach = (velocity[j] - velocity[i]).dot(&e_ij);
-            if approach >= 0.0 {
-                return;
+            // Towards the wall: the sum of the unit vectors to the solid neighbours in reach,
+            // and the sum of their velocities.
+            let (mut towards_wall, mut wall_velocity, mut walls) = (Vector::<D>::zeros(), Vector::<D>::zeros(), 0usize);
+            for &j in stencil.neighbours.of(i) {
+                let r_ij = stencil.r_ij(i, j);
+                let r2 = r_ij.norm_squared();
+                if r2 == 0.0 {
+                    continue;
+                }
+                if stencil.kind[j] != Kind::Fluid {
+                    if r2 < wall_d2 {
+                        towards_wall += r_ij / r2.sqrt();
+                        wall_velocity += velocity[j];
+                        walls += 1;
+                    }
+                } else if r2 < d2 {
+                    let e_ij = r_ij / r2.sqrt();
+                    let approach = (velocity[j] - velocity[i]).dot(&e_ij);
+                    if approach < 0.0 {
+                        *du += e_ij * ((1.0 + restitution) * 0.5 * approach);
+                    }
+                }
             }
-            let share = if stencil.kind[j] == Kind::Fluid { 0.5 } else { 1.0 };
-            *du += e_ij * ((1.0 + restitution) * share * approach);
+            let norm = towards_wall.norm();
+            if walls > 0 && norm > 0.0 {
+                let e = towards_wall / norm;
+                let approach = (wall_velocity / walls as f64 - velocity[i]).dot(&e);
+                if approach < 0.0 {
+                    *du += e * ((1.0 + restitution) * approach);
+                }
+            }
         });
     }
 }
@@ -100,5 +146,73 @@ impl<const D: usize> Collision<D> for NoCollision {
 
     fn velocity_change(&mut self, _: &Stencil<'_, D>, _: &[Vector<D>], _: f64, out: &mut [Vector<D>]) {
         out.fill(Vector::<D>::zeros());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::neighbour::{CellGrid, NeighbourList};
+    use crate::model::space::Space;
+
+    const L0: f64 = 0.1;
+
+    /// The guard's velocity changes for particles at `position` of `kind` moving at `velocity`.
+    fn guard<const D: usize>(position: &[Vector<D>], kind: &[Kind], velocity: &[Vector<D>]) -> Vec<Vector<D>> {
+        let space = Space::new(Vector::<D>::repeat(-1.0), Vector::<D>::repeat(2.0), [false; D]);
+        let grid = CellGrid::build(position, &space, 2.1 * L0);
+        let neighbours = NeighbourList::build(position, &space, &grid, 2.1 * L0);
+        let stencil = Stencil { position, kind, neighbours: &neighbours, space: &space };
+        let mut guard = CollisionGuard { distance: 0.5 * L0, wall_distance: wall_reach(D) * L0, restitution: 0.2 };
+        let mut du = vec![Vector::<D>::zeros(); position.len()];
+        guard.velocity_change(&stencil, velocity, 1e-3, &mut du);
+        du
+    }
+
+    /// A 3D wall layer z = 0 on the lattice (x, y) = (k + ½)·l0 and a fluid particle crossing it
+    /// through a hole's centre (0.1 l0 above the layer, 0.71 l0 from the four nearest wall
+    /// particles), moving into the wall and along it: it rebounds along the normal with the
+    /// restitution (w → −e·w), and keeps its speed along the wall. The old pairwise guard at
+    /// 0.5 l0 left it untouched.
+    #[test]
+    fn a_particle_crossing_a_3d_wall_layer_through_a_hole_rebounds_along_the_normal() {
+        let mut position: Vec<Vector<3>> = (0..6).flat_map(|a| (0..6).map(move |b| Vector::<3>::new((a as f64 + 0.5) * L0, (b as f64 + 0.5) * L0, 0.0))).collect();
+        let mut kind = vec![Kind::Wall; position.len()];
+        let mut velocity = vec![Vector::<3>::zeros(); position.len()];
+        position.push(Vector::<3>::new(3.0 * L0, 3.0 * L0, 0.1 * L0));
+        kind.push(Kind::Fluid);
+        velocity.push(Vector::<3>::new(0.3, 0.0, -2.0));
+        let du = guard(&position, &kind, &velocity);
+        let u = velocity[36] + du[36];
+        assert!((u - Vector::<3>::new(0.3, 0.0, 0.2 * 2.0)).norm() < 1e-12, "velocity after the guard {u:?}");
+        assert!(du[..36].iter().all(|d| d.norm() == 0.0), "wall particles do not move");
+        // Moving away from the wall: no change.
+        velocity[36] = Vector::<3>::new(0.3, 0.0, 2.0);
+        assert_eq!(guard(&position, &kind, &velocity)[36], Vector::<3>::zeros());
+    }
+
+    /// Two fluid particles approaching head-on closer than 0.5 l0: the changes are opposite
+    /// (momentum kept) and the relative normal speed is reversed with the restitution.
+    #[test]
+    fn a_fluid_pair_keeps_its_momentum_and_rebounds_with_the_restitution() {
+        let position = vec![Vector::<2>::new(0.5, 0.5), Vector::<2>::new(0.5 + 0.4 * L0, 0.5)];
+        let velocity = vec![Vector::<2>::new(1.0, 0.5), Vector::<2>::new(-1.0, 0.0)];
+        let du = guard(&position, &[Kind::Fluid, Kind::Fluid], &velocity);
+        assert!((du[0] + du[1]).norm() < 1e-15, "momentum: {:?}", du[0] + du[1]);
+        let relative = (velocity[1] + du[1] - velocity[0] - du[0])[0];
+        assert!((relative - 0.2 * 2.0).abs() < 1e-12, "relative speed after {relative}");
+        assert!((du[0][1]).abs() < 1e-15, "no change across the line");
+    }
+
+    /// The reach of the wall guard in 2D and 3D, and the holes it covers.
+    #[test]
+    fn the_wall_reach_covers_the_holes_of_a_wall_layer() {
+        for dimension in [2, 3] {
+            let hole = ((dimension as f64 - 1.0) / 4.0).sqrt();
+            let reach = wall_reach(dimension);
+            // A particle at a hole's centre a quarter spacing from the layer is within reach.
+            assert!((hole * hole + 1.0 / 16.0).sqrt() <= reach + 1e-15 && reach < 1.0, "{dimension}D: reach {reach}");
+        }
+        assert!((wall_reach(3) - 0.75).abs() < 1e-15);
     }
 }
