@@ -39,7 +39,8 @@ ROOT = Path(__file__).resolve().parent.parent
 # in its first column where the file holds several), impact threshold, peak search and windows.
 # Buchner's P1: a quarter of the data's first peak; P2: a fifth of its peak (0.24), above the
 # data's digitised noise before the water arrives (|p| < 0.03). Kleefsman's and Lobovsky's: a
-# quarter of the first peak; the windows hold their plateaus before the second impact.
+# quarter of the digitised first peak (Kleefsman P1 2.02, P3 1.22; Lobovsky 2.84, 1.52, 0.83); the
+# windows hold their plateaus before the second impact.
 EXPERIMENTS = {
     "buchner": {"title": "Buchner 2002", "H": 0.6, "sensors": {
         "P1": {"file": "tests/data/buchner_2002_dam_break_wall_pressure_p1.csv", "threshold": 0.15,
@@ -53,11 +54,11 @@ EXPERIMENTS = {
                "threshold": 0.3, "search": 0.5, "plateau": (4.5, 7.0), "noise": (4.5, 7.0)}}},
     "lobovsky": {"title": "Lobovsky et al. 2014", "H": 0.3, "sensors": {
         "P1": {"file": "tests/data/lobovsky_2014_dam_break_wall_pressure.csv", "column": "P1_z3mm",
-               "threshold": 0.5, "search": 0.5, "plateau": (4.0, 5.6), "noise": (4.0, 5.6)},
+               "threshold": 0.7, "search": 0.5, "plateau": (4.0, 5.6), "noise": (4.0, 5.6)},
         "P3": {"file": "tests/data/lobovsky_2014_dam_break_wall_pressure.csv", "column": "P3_z30mm",
-               "threshold": 0.3, "search": 0.5, "plateau": (4.0, 5.6), "noise": (4.0, 5.6)},
+               "threshold": 0.38, "search": 0.5, "plateau": (4.0, 5.6), "noise": (4.0, 5.6)},
         "P4": {"file": "tests/data/lobovsky_2014_dam_break_wall_pressure.csv", "column": "P4_z80mm",
-               "threshold": 0.1, "search": 0.5, "plateau": (4.0, 5.6), "noise": (4.0, 5.6)}}},
+               "threshold": 0.2, "search": 0.5, "plateau": (4.0, 5.6), "noise": (4.0, 5.6)}}},
 }
 PEAK_WINDOW = 0.1
 
