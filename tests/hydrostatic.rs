@@ -1,10 +1,12 @@
-//! Still water in a tank (cases/hydrostatic_2d.toml, cases/hydrostatic_3d.toml, and
-//! cases/hydrostatic_box_3d.toml with a box obstacle on the floor): after settling, the pressure
-//! of inner fluid particles matches ρ g (y_s − y), y_s the free-surface height.
+//! Still water in a tank (cases/hydrostatic_2d.toml, cases/hydrostatic_3d.toml,
+//! cases/hydrostatic_box_3d.toml with a box obstacle on the floor, and
+//! cases/hydrostatic_stl_3d.toml with a sphere read from an STL file): after settling, the
+//! pressure of inner fluid particles matches ρ g (y_s − y), y_s the free-surface height.
 
 use cmps_core::setup::case::Case;
 use cmps_core::model::particles::Kind;
 use cmps_core::scheme::Simulation;
+use cmps_core::setup::stl::StlWall;
 
 /// Relative L2 error allowed in the time-averaged pressure of inner particles. MPS pressure
 /// carries a particle-scale noise of a few percent of ρ g h; averaged over the last part of the
@@ -13,7 +15,7 @@ use cmps_core::scheme::Simulation;
 const PRESSURE_TOLERANCE: f64 = 0.05;
 /// Inner particles: at least this many spacings from the walls and the surface.
 const INNER_MARGIN: f64 = 3.0;
-/// "Next to a box obstacle": within this many spacings of its faces.
+/// "Next to an obstacle": within this many spacings of its bounding box.
 const NEAR_BOX: f64 = 2.0;
 /// Pressure is averaged over this last fraction of the run.
 const AVERAGE_FRACTION: f64 = 0.3;
@@ -21,11 +23,10 @@ const AVERAGE_FRACTION: f64 = 0.3;
 /// The relative L2 error of the time-averaged pressure of the inner particles (at least
 /// INNER_MARGIN spacings from the tank's walls and the surface; those next to a box obstacle
 /// count) and the largest fluid speed over the averaging window [m/s] (printed with that of the
-/// particles within NEAR_BOX spacings of a box obstacle).
+/// particles within NEAR_BOX spacings of an obstacle, a box or an STL surface).
 fn hydrostatic_run<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> (f64, f64) {
-    let text = std::fs::read_to_string(path).expect("case file");
     let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
-    let case = Case::from_toml_str_with_overrides(&text, &overrides).expect("valid case");
+    let case = Case::from_path(std::path::Path::new(path)).and_then(|c| c.with_overrides(&overrides)).expect("valid case");
     let mut sim = Simulation::<D>::new(&case).expect("simulation");
     let end = case.time.end;
     let l0 = case.particles.spacing;
@@ -39,9 +40,20 @@ fn hydrostatic_run<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> (f
     let mut surface_sum = 0.0;
     let mut max_speed: f64 = 0.0;
     let mut near_box_speed: f64 = 0.0;
-    let boxes: Vec<_> = case.wall.iter().filter_map(|w| w.solid_box.clone()).collect();
+    let boxes: Vec<(Vec<f64>, Vec<f64>)> = case
+        .wall
+        .iter()
+        .filter_map(|w| match (&w.solid_box, &w.stl) {
+            (Some(b), _) => Some((b.min.clone(), b.max.clone())),
+            (_, Some(stl)) => {
+                let (min, max) = StlWall::load(stl, "wall.stl", l0, l0).expect("STL wall").bounds();
+                Some((min.as_slice().to_vec(), max.as_slice().to_vec()))
+            }
+            _ => None,
+        })
+        .collect();
     let near_box = |x: &cmps_core::model::particles::Vector<D>| {
-        boxes.iter().any(|b| (0..D).all(|k| x[k] > b.min[k] - NEAR_BOX * l0 && x[k] < b.max[k] + NEAR_BOX * l0))
+        boxes.iter().any(|(min, max)| (0..D).all(|k| x[k] > min[k] - NEAR_BOX * l0 && x[k] < max[k] + NEAR_BOX * l0))
     };
     while sim.time() < end * (1.0 - 1e-12) {
         sim.step().expect("step");
@@ -87,7 +99,7 @@ fn hydrostatic_run<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> (f
     }
     assert!(count > 10, "too few inner particles ({count})");
     let error = (err2 / ref2).sqrt();
-    println!("{path}: relative L2 pressure error {error:.4} over {count} inner particles, y_s = {y_s:.4} m, largest speed {max_speed:.2e} m/s ({near_box_speed:.2e} m/s next to a box)");
+    println!("{path}: relative L2 pressure error {error:.4} over {count} inner particles, y_s = {y_s:.4} m, largest speed {max_speed:.2e} m/s ({near_box_speed:.2e} m/s next to an obstacle)");
     (error, max_speed)
 }
 
@@ -141,6 +153,17 @@ const STILL_SPEED: f64 = 0.25;
 #[test]
 fn hydrostatic_3d_with_a_box_obstacle_holds_still() {
     let (error, max_speed) = hydrostatic_run::<3>("cases/hydrostatic_box_3d.toml", &[]);
+    let scale = (9.81_f64 * 0.3).sqrt();
+    assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
+    assert!(max_speed < STILL_SPEED * scale, "largest speed {max_speed:.3e} m/s exceeds {STILL_SPEED} √(g h) = {:.3e} m/s", STILL_SPEED * scale);
+}
+
+/// A sphere read from an STL file (320 triangles, radius 3 l0, held in the middle of the water)
+/// holds the water as the box does: the pressure around and above it matches ρ g depth within
+/// the plain tank's tolerance, and no flow starts (measured: see the test's output).
+#[test]
+fn hydrostatic_3d_with_an_stl_sphere_holds_still() {
+    let (error, max_speed) = hydrostatic_run::<3>("cases/hydrostatic_stl_3d.toml", &[]);
     let scale = (9.81_f64 * 0.3).sqrt();
     assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
     assert!(max_speed < STILL_SPEED * scale, "largest speed {max_speed:.3e} m/s exceeds {STILL_SPEED} √(g h) = {:.3e} m/s", STILL_SPEED * scale);

@@ -196,7 +196,8 @@ impl Source<'_> {
 
     /// Parses and validates the case; every problem is printed with its file line.
     fn case(&self) -> Result<Case, Failure> {
-        let case = Case::parse_unchecked(self.text, self.overrides).map_err(in_file(self.path))?;
+        let mut case = Case::parse_unchecked(self.text, self.overrides).map_err(in_file(self.path))?;
+        case.locate_files(self.path);
         let problems = case.problems();
         match problems.as_slice() {
             [] => Ok(case),

@@ -67,6 +67,13 @@ impl CaseToml {
         self
     }
 
+    /// Adds a `[[wall]]`: a closed STL surface, `fields` the keys of its inline table
+    /// (`file = "cube.stl", inside = "solid", scale = 0.2`).
+    pub fn stl(mut self, fields: &str) -> Self {
+        self.walls.push(vec![format!("stl = {{ {fields} }}")]);
+        self
+    }
+
     /// Adds a `[[wall]]` along a 2D polyline through `points` [m].
     pub fn polyline(mut self, points: &[[f64; 2]]) -> Self {
         let points: Vec<String> = points.iter().map(|p| vector(p)).collect();

@@ -1,6 +1,6 @@
 //! Initial particles: fluid regions filled on the l0 lattice, and walls (a polyline with layers
-//! laid along its normal, an open-top tank, or a solid box obstacle) made of wall and dummy
-//! particles.
+//! laid along its normal, an open-top tank, a solid box obstacle, or a closed STL surface, whose
+//! layers `crate::setup::stl` builds) made of wall and dummy particles.
 
 use nalgebra::{SMatrix, Vector2};
 use rand::{Rng, SeedableRng};
@@ -9,6 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::error::{Error, Result};
 use crate::setup::case::{Case, Region, Side, SolidBox, Tank, Wall};
 use crate::setup::solitary_wave::SolitaryWave;
+use crate::setup::stl::{Point, StlWall};
 use crate::model::neighbour::{CellGrid, NeighbourList};
 use crate::model::particles::{Kind, Particles, Vector};
 use crate::model::space::Space;
@@ -35,7 +36,35 @@ pub struct Built<const D: usize> {
 type BoundaryPoint<const D: usize> = (Vector<D>, Kind, Vector<D>, usize);
 
 /// Builds all particles of a validated case: walls first (with their velocity), then fluid.
-pub fn build<const D: usize>(case: &Case) -> Built<D> {
+pub fn build<const D: usize>(case: &Case) -> Result<Built<D>> {
+    Ok(build_with::<D>(case, &stl_walls::<D>(case)?))
+}
+
+/// The case's STL walls, read and checked once for all the builds of a case (`None` for a wall
+/// of another shape).
+fn stl_walls<const D: usize>(case: &Case) -> Result<Vec<Option<StlWall>>> {
+    let l0 = case.particles.spacing;
+    case.wall
+        .iter()
+        .enumerate()
+        .map(|(n, wall)| match &wall.stl {
+            None => Ok(None),
+            Some(_) if D != 3 => Err(Error::case(format!("wall[{n}].stl"), "STL walls are 3D surfaces")),
+            Some(stl) => {
+                let reach = (wall.wall_layers + wall.dummy_layers) as f64 * l0;
+                StlWall::load(stl, &format!("wall[{n}].stl"), l0, reach).map(Some)
+            }
+        })
+        .collect()
+}
+
+/// A point of a 3D case as the STL walls take it.
+fn point<const D: usize>(x: &Vector<D>) -> Point {
+    Point::from_fn(|k, _| if k < D { x[k] } else { 0.0 })
+}
+
+/// [`build`] with the case's STL walls given.
+fn build_with<const D: usize>(case: &Case, stl: &[Option<StlWall>]) -> Built<D> {
     let l0 = case.particles.spacing;
     let mut boundary: Vec<BoundaryPoint<D>> = Vec::new();
     for (index, wall) in case.wall.iter().enumerate() {
@@ -44,7 +73,15 @@ pub fn build<const D: usize>(case: &Case) -> Built<D> {
             let last = p.len() - 1;
             [seam_at(case, &p[0], &p[1]), seam_at(case, &p[last], &p[last - 1])]
         });
-        boundary.extend(wall_particles::<D>(wall, l0, seam).into_iter().map(|(x, kind)| (x, kind, u, index)));
+        let particles = match &stl[index] {
+            Some(surface) => {
+                let kind_of = |layer: usize| if layer < wall.wall_layers { Kind::Wall } else { Kind::Dummy };
+                let layers = surface.layers(l0, wall.wall_layers + wall.dummy_layers);
+                layers.into_iter().map(|(x, layer)| (Vector::<D>::from_fn(|k, _| x[k]), kind_of(layer))).collect()
+            }
+            None => wall_particles::<D>(wall, l0, seam),
+        };
+        boundary.extend(particles.into_iter().map(|(x, kind)| (x, kind, u, index)));
     }
     // Wall layers before dummy layers, so that a duplicate keeps the wall particle.
     boundary.sort_by_key(|(_, kind, ..)| *kind as u8);
@@ -68,7 +105,11 @@ pub fn build<const D: usize>(case: &Case) -> Built<D> {
     let gravity = case.fluid.gravity.iter().map(|g| g * g).sum::<f64>().sqrt();
     for region in &case.fluid.region {
         for (x, u) in fill_region::<D>(region, l0, gravity) {
-            if case.wall.iter().any(|w| behind_wall::<D>(w, &x, l0)) || near_boundary(&x) {
+            let behind = |(wall, surface): (&Wall, &Option<StlWall>)| match surface {
+                Some(surface) => surface.behind(&point(&x), WALL_CLEARANCE * l0),
+                None => behind_wall::<D>(wall, &x, l0),
+            };
+            if case.wall.iter().zip(stl).any(behind) || near_boundary(&x) {
                 continue;
             }
             particles.push(x, u, Kind::Fluid);
@@ -80,8 +121,9 @@ pub fn build<const D: usize>(case: &Case) -> Built<D> {
 /// The initial particles of a validated case, checked: every region gives fluid particles, every
 /// particle lies in the domain box (wrapped into it across periodic axes), and there is fluid.
 pub fn initial_particles<const D: usize>(case: &Case, space: &Space<D>) -> Result<Built<D>> {
-    every_region_fills::<D>(case)?;
-    let mut built = build::<D>(case);
+    let stl = stl_walls::<D>(case)?;
+    every_region_fills::<D>(case, &stl)?;
+    let mut built = build_with::<D>(case, &stl);
     let particles = &mut built.particles;
     let keep: Vec<bool> = particles.position.iter_mut().map(|x| space.wrap(x)).collect();
     let outside = keep.iter().filter(|k| !**k).count();
@@ -100,14 +142,14 @@ pub fn initial_particles<const D: usize>(case: &Case, space: &Space<D>) -> Resul
 
 /// Every region of a case with several must give fluid particles of its own (a region wholly
 /// behind walls is a mistake even when another one fills). Each is built alone with the walls.
-fn every_region_fills<const D: usize>(case: &Case) -> Result<()> {
+fn every_region_fills<const D: usize>(case: &Case, stl: &[Option<StlWall>]) -> Result<()> {
     if case.fluid.region.len() < 2 {
         return Ok(()); // initial_particles reports a lone region that holds nothing.
     }
     for (n, region) in case.fluid.region.iter().enumerate() {
         let mut alone = case.clone();
         alone.fluid.region = vec![region.clone()];
-        if build::<D>(&alone).particles.fluid_count() == 0 {
+        if build_with::<D>(&alone, stl).particles.fluid_count() == 0 {
             return Err(Error::case(
                 format!("fluid.region[{n}]"),
                 "yields no fluid particle: all its lattice points are behind a wall or within half a spacing of one",
@@ -532,6 +574,7 @@ mod tests {
             fluid_side: Side::Left,
             tank: None,
             solid_box: None,
+            stl: None,
             wall_layers: 1,
             dummy_layers: 2,
             velocity: None,
@@ -570,7 +613,7 @@ mod tests {
     fn periodic_walls_and_fluid_continue_the_lattice_through_the_seam() {
         let case = periodic_channel();
         let l0 = case.particles.spacing;
-        let p = build::<2>(&case).particles;
+        let p = build::<2>(&case).unwrap().particles;
         let space = Space::new(Vector::<2>::new(0.0, -0.5), Vector::<2>::new(0.8, 1.0), [true, false]);
         // Every particle on the lattice (k + ½)·l0 in x with k < 8, 8 per row, every row present.
         let mut rows = std::collections::BTreeMap::<i64, usize>::new();
@@ -621,6 +664,7 @@ mod tests {
             fluid_side: Side::Left,
             tank: None,
             solid_box: Some(SolidBox { min: min.to_vec(), max: max.to_vec() }),
+            stl: None,
             wall_layers: 1,
             dummy_layers: 2,
             velocity: None,
@@ -667,6 +711,45 @@ mod tests {
         check_box_layers::<3>([-0.2, 0.0, 0.0], [0.2, 0.15, 0.4], 0.05);
     }
 
+    /// The unit cube of `tests/data/unit_cube.stl` (12 triangles), scaled and moved onto the box
+    /// obstacle of [`fluid_inside_a_box_obstacle_is_left_out`], gives the same particles as
+    /// `box = { min, max }`: positions (bit for bit: both lattices are min + (k + ½)·l0), kinds
+    /// and velocities, the fluid in the same order. Inside a box the distance from its surface is
+    /// the distance from the nearest face, (j + ½)·l0 in layer j, the box's own layer rule, and
+    /// outside it the clearance leaves out no fluid lattice point of either (they are l0/2 from
+    /// the faces).
+    #[test]
+    fn an_stl_cube_gives_the_particles_of_the_same_box() {
+        let l0 = 0.05;
+        let case = |obstacle: fn(cmps_test_support::CaseToml) -> cmps_test_support::CaseToml| {
+            let text = cmps_test_support::CaseToml::new(&[-0.3, -0.3, -0.3], &[0.9, 0.7, 0.8], l0, 0.1)
+                .fluid_box(&[0.0, 0.0, 0.0], &[0.6, 0.4, 0.3])
+                .tank(&[0.0, 0.0, 0.0], &[0.6, 0.4, 0.5]);
+            let mut case = Case::from_toml_str(&obstacle(text).set("wall.velocity", "[0.0, 0.1, 0.0]").to_string()).unwrap();
+            case.locate_files(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/data/case.toml")));
+            build::<3>(&case).unwrap().particles
+        };
+        let from_box = case(|c| c.solid_box(&[0.2, 0.1, 0.0], &[0.4, 0.3, 0.2]));
+        let from_stl = case(|c| c.stl(r#"file = "unit_cube.stl", inside = "solid", scale = 0.2, translate = [0.2, 0.1, 0.0]"#));
+        let sorted = |p: &Particles<3>| {
+            let mut boundary: Vec<([u64; 3], Kind, [u64; 3])> = (0..p.len())
+                .filter(|&i| p.kind[i] != Kind::Fluid)
+                .map(|i| (p.position[i].map(f64::to_bits).into(), p.kind[i], p.velocity[i].map(f64::to_bits).into()))
+                .collect();
+            boundary.sort_by_key(|b| b.0);
+            boundary
+        };
+        let count = |p: &Particles<3>, kind: Kind| p.kind.iter().filter(|k| **k == kind).count();
+        println!("box: {} wall, {} dummy, {} fluid", count(&from_box, Kind::Wall), count(&from_box, Kind::Dummy), from_box.fluid_count());
+        assert_eq!(sorted(&from_stl), sorted(&from_box), "the boundary particles differ");
+        let fluid = |p: &Particles<3>| p.position.iter().zip(&p.kind).filter(|(_, k)| **k == Kind::Fluid).map(|(x, _)| *x).collect::<Vec<_>>();
+        assert_eq!(fluid(&from_stl), fluid(&from_box), "the fluid particles differ");
+        // The obstacle's own particles (moving at 0.1 m/s along y, the tank at rest): its 4³
+        // lattice points, the outer layer's 4³ − 2³ wall ones and the core's 2³ dummy ones.
+        let moving = |p: &Particles<3>, kind: Kind| (0..p.len()).filter(|&i| p.kind[i] == kind && p.velocity[i][1] != 0.0).count();
+        assert_eq!((moving(&from_stl, Kind::Wall), moving(&from_stl, Kind::Dummy)), (4 * 4 * 4 - 2 * 2 * 2, 2 * 2 * 2));
+    }
+
     /// A tank with a box obstacle on its floor in its water: the fluid is the region's lattice
     /// less the box's cells (the box is aligned with it), and no fluid particle is in the box or
     /// closer than l0 to a boundary particle; the boundary is the tank's and the box's particles.
@@ -678,7 +761,7 @@ mod tests {
             .tank(&[0.0, 0.0, 0.0], &[0.6, 0.4, 0.5])
             .solid_box(&[0.2, 0.1, 0.0], &[0.4, 0.3, 0.2]);
         let case = Case::from_toml_str(&text.to_string()).unwrap();
-        let p = build::<3>(&case).particles;
+        let p = build::<3>(&case).unwrap().particles;
         assert_eq!(p.fluid_count(), 12 * 8 * 6 - 4 * 4 * 4, "fluid particles");
         let (tank, solid) = (&case.wall[0], &case.wall[1]);
         let expected_boundary = wall_particles::<3>(tank, l0, [false; 2]).len() + wall_particles::<3>(solid, l0, [false; 2]).len();

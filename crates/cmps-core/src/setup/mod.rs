@@ -1,7 +1,8 @@
-//! What a run starts from: the case file, the initial particles it describes, the solitary wave
-//! a region may start with, and the wavemakers.
+//! What a run starts from: the case file, the initial particles it describes (with the walls
+//! read from STL files), the solitary wave a region may start with, and the wavemakers.
 
 pub mod case;
 pub mod geometry;
 pub mod solitary_wave;
+pub mod stl;
 pub mod wavemaker;

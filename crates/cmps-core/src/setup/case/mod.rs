@@ -31,14 +31,31 @@ impl Case {
         Self::from_toml_str_with_overrides(text, &[])
     }
 
-    /// Reads and parses a case file.
+    /// Reads and parses a case file; the files it names are taken from its directory
+    /// ([`Case::locate_files`]).
     pub fn from_path(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .map_err(|source| Error::Io { path: path.display().to_string(), source })?;
-        Self::from_toml_str(&text).map_err(|e| match e {
+        let mut case = Self::from_toml_str(&text).map_err(|e| match e {
             Error::Parse { message } => Error::Parse { message: format!("{}: {message}", path.display()) },
             other => other,
-        })
+        })?;
+        case.locate_files(path);
+        Ok(case)
+    }
+
+    /// Makes the relative paths of the files the case names (`wall.stl.file`) absolute, taken
+    /// from the directory of `case_file`, so that the case as run (`DIR/case.toml`) and a run
+    /// resumed from it find the same files from anywhere.
+    pub fn locate_files(&mut self, case_file: &Path) {
+        let directory = case_file.parent().unwrap_or(Path::new(""));
+        for stl in self.wall.iter_mut().filter_map(|w| w.stl.as_mut()) {
+            let file = Path::new(&stl.file);
+            if file.is_relative() && !stl.file.trim().is_empty() {
+                let joined = directory.join(file);
+                stl.file = std::path::absolute(&joined).unwrap_or(joined).display().to_string();
+            }
+        }
     }
 
     /// Parses TOML text with overrides but without the value checks (for `cmps check`, which
@@ -376,10 +393,10 @@ impl Validator {
         let d = self.dimension;
         for (n, wall) in walls.iter().enumerate() {
             let key = format!("wall[{n}]");
-            match (&wall.polyline, &wall.tank, &wall.solid_box) {
-                (Some(points), None, None) => {
+            match (&wall.polyline, &wall.tank, &wall.solid_box, &wall.stl) {
+                (Some(points), None, None, None) => {
                     if d != 2 {
-                        self.problem(format!("{key}.polyline"), "polylines are 2D walls: use `tank` or `box` in 3D");
+                        self.problem(format!("{key}.polyline"), "polylines are 2D walls: use `tank`, `box` or `stl` in 3D");
                     }
                     if points.len() < 2 {
                         self.problem(format!("{key}.polyline"), format!("needs at least two points, got {}", points.len()));
@@ -396,12 +413,12 @@ impl Validator {
                         }
                     }
                 }
-                (None, Some(tank), None) => {
+                (None, Some(tank), None, None) => {
                     if self.vector(&format!("{key}.tank.min"), &tank.min) && self.vector(&format!("{key}.tank.max"), &tank.max) && (0..d).any(|k| tank.max[k] <= tank.min[k]) {
                         self.problem(format!("{key}.tank.max"), "must exceed tank.min along every axis");
                     }
                 }
-                (None, None, Some(solid)) => {
+                (None, None, Some(solid), None) => {
                     let (min_ok, max_ok) = (self.vector(&format!("{key}.box.min"), &solid.min), self.vector(&format!("{key}.box.max"), &solid.max));
                     if min_ok && max_ok {
                         if let Some(k) = (0..d).find(|&k| solid.max[k] <= solid.min[k]) {
@@ -414,13 +431,32 @@ impl Validator {
                         }
                     }
                 }
-                _ => self.problem(key.clone(), "give exactly one of `polyline`, `tank` or `box`"),
+                (None, None, None, Some(stl)) => self.stl(&format!("{key}.stl"), stl),
+                _ => self.problem(key.clone(), "give exactly one of `polyline`, `tank`, `box` or `stl`"),
             }
             if wall.wall_layers == 0 {
                 self.problem(format!("{key}.wall_layers"), "must be at least 1");
             }
             if let Some(v) = &wall.velocity {
                 self.vector(&format!("{key}.velocity"), v);
+            }
+        }
+    }
+
+    /// `[[wall]] stl`: a 3D case, a file named, a positive scale and 3D vectors. The mesh itself
+    /// is read and checked when the particles are built (`crate::setup::stl`).
+    fn stl(&mut self, key: &str, stl: &StlSurface) {
+        if self.dimension != 3 {
+            self.problem(key, "STL walls are 3D surfaces: use `polyline`, `tank` or `box` in 2D");
+            return;
+        }
+        if stl.file.trim().is_empty() {
+            self.problem(format!("{key}.file"), "names no file");
+        }
+        self.positive(&format!("{key}.scale"), stl.scale);
+        for (name, v) in [("translate", &stl.translate), ("lattice_origin", &stl.lattice_origin)] {
+            if let Some(v) = v {
+                self.vector(&format!("{key}.{name}"), v);
             }
         }
     }

@@ -20,7 +20,8 @@ pub struct Case {
     pub domain: Domain,
     pub particles: ParticleSpacing,
     pub fluid: Fluid,
-    /// Walls: polylines (2D), open-top tanks and solid boxes (2D and 3D). Default: none.
+    /// Walls: polylines (2D), open-top tanks and solid boxes (2D and 3D), STL surfaces (3D).
+    /// Default: none.
     #[serde(default)]
     pub wall: Vec<Wall>,
     /// Wavemakers, each moving one wall. Default: none.
@@ -231,7 +232,7 @@ impl<'de> Deserialize<'de> for Direction {
     }
 }
 
-/// A wall: give exactly one of `polyline` (2D), `tank` or `box` (2D or 3D).
+/// A wall: give exactly one of `polyline` (2D), `tank` or `box` (2D or 3D), or `stl` (3D).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Wall {
@@ -249,6 +250,12 @@ pub struct Wall {
     /// lie inside it on the l0 lattice from `box.min`; fluid inside it is left out.
     #[serde(default, rename = "box", skip_serializing_if = "Option::is_none")]
     pub solid_box: Option<SolidBox>,
+    /// A closed triangulated surface read from an STL file (3D), the wall of a solid obstacle or
+    /// of a container: `stl = { file = "obstacle.stl", inside = "solid" }`. Its wall and dummy
+    /// layers follow the surface on the l0 lattice, on the side `inside` says is solid
+    /// (`docs/geometry.md`); fluid there is left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stl: Option<StlSurface>,
     /// Layers of wall particles (solved in the PPE). Default 1.
     #[serde(default = "default_wall_layers")]
     pub wall_layers: usize,
@@ -295,6 +302,52 @@ pub struct SolidBox {
     pub min: Vec<f64>,
     /// Upper corner [m] of the box's surface; at least one spacing above `min` along every axis.
     pub max: Vec<f64>,
+}
+
+/// A wall's closed surface read from an STL file (`[[wall]] stl = { file = ..., inside = ... }`,
+/// 3D only). The mesh must be closed (every edge shared by two triangles), consistently
+/// oriented, with its normals (the right-hand rule on each triangle's vertex order; the facet
+/// normals written in the file are not read) pointing out of the volume it encloses. Triangles
+/// of zero area are skipped. A lattice point is a wall particle where its distance from the
+/// surface on the solid side is in (0, wall_layers·l0], a dummy one in (wall_layers·l0,
+/// (wall_layers + dummy_layers)·l0].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StlSurface {
+    /// The STL file, ASCII or binary. A relative path is taken from the directory of the case
+    /// file (as `cmps` and `Case::from_path` read it; a case parsed from text takes it from the
+    /// working directory); the case as run (`DIR/case.toml`) records it made absolute.
+    pub file: String,
+    /// What the surface encloses: "solid" (an obstacle: the fluid is outside, the wall and dummy
+    /// layers inside the surface) or "fluid" (a container: the fluid is inside, the layers
+    /// outside).
+    pub inside: Inside,
+    /// Factor from the file's units to metres, > 0. Default 1 (0.001 for a file in millimetres).
+    #[serde(default = "default_scale")]
+    pub scale: f64,
+    /// Displacement [m] of the scaled surface. Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub translate: Option<Vec<f64>>,
+    /// A point [m] of the lattice the particles sit on, origin + (k + ½)·l0 (the same rule as a
+    /// box region's from its `min`, so give the fluid region's `min` to put both on one
+    /// lattice). Default: the lower corner of the placed surface's bounding box, so a
+    /// box-shaped surface gets the lattice of `box = { min, max }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lattice_origin: Option<Vec<f64>>,
+}
+
+fn default_scale() -> f64 {
+    1.0
+}
+
+/// What a closed STL surface encloses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Inside {
+    /// A solid obstacle: fluid outside, the wall and dummy layers inside.
+    Solid,
+    /// The fluid's container: fluid inside, the wall and dummy layers outside.
+    Fluid,
 }
 
 /// Operator choices and the parameters every scheme shares. Each operator is chosen by name
