@@ -46,7 +46,7 @@ fn hydrostatic_run<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> (f
         .filter_map(|w| match (&w.solid_box, &w.stl) {
             (Some(b), _) => Some((b.min.clone(), b.max.clone())),
             (_, Some(stl)) => {
-                let (min, max) = StlWall::load(stl, "wall.stl", l0, l0).expect("STL wall").bounds();
+                let (min, max) = StlWall::load(stl, "wall.stl", l0, 1).expect("STL wall").bounds();
                 Some((min.as_slice().to_vec(), max.as_slice().to_vec()))
             }
             _ => None,

@@ -50,10 +50,7 @@ fn stl_walls<const D: usize>(case: &Case) -> Result<Vec<Option<StlWall>>> {
         .map(|(n, wall)| match &wall.stl {
             None => Ok(None),
             Some(_) if D != 3 => Err(Error::case(format!("wall[{n}].stl"), "STL walls are 3D surfaces")),
-            Some(stl) => {
-                let reach = (wall.wall_layers + wall.dummy_layers) as f64 * l0;
-                StlWall::load(stl, &format!("wall[{n}].stl"), l0, reach).map(Some)
-            }
+            Some(stl) => StlWall::load(stl, &format!("wall[{n}].stl"), l0, wall.wall_layers + wall.dummy_layers).map(Some),
         })
         .collect()
 }
@@ -76,8 +73,7 @@ fn build_with<const D: usize>(case: &Case, stl: &[Option<StlWall>]) -> Built<D> 
         let particles = match &stl[index] {
             Some(surface) => {
                 let kind_of = |layer: usize| if layer < wall.wall_layers { Kind::Wall } else { Kind::Dummy };
-                let layers = surface.layers(l0, wall.wall_layers + wall.dummy_layers);
-                layers.into_iter().map(|(x, layer)| (Vector::<D>::from_fn(|k, _| x[k]), kind_of(layer))).collect()
+                surface.layers().iter().map(|(x, layer)| (Vector::<D>::from_fn(|k, _| x[k]), kind_of(*layer))).collect()
             }
             None => wall_particles::<D>(wall, l0, seam),
         };

@@ -92,7 +92,8 @@ fn region_particles(region: &Region, d: usize, l0: f64) -> f64 {
 }
 
 /// Wall and dummy particles: the wall surface over l0^(d−1), times the layers, on the surface
-/// grown by the layers' thickness.
+/// grown by the layers' thickness. An STL wall counts none: its file is read only when the
+/// particles are built.
 fn wall_particles(wall: &Wall, d: usize, l0: f64) -> f64 {
     let layers = wall.wall_layers as f64 + wall.dummy_layers as f64;
     let thickness = 2.0 * layers * l0;

@@ -9,10 +9,11 @@
 //! round: the polyline places points on offset curves, here the lattice points are sorted into
 //! bands, so every particle sits on the fluid's lattice (when their origins agree). On a plane
 //! face aligned with the lattice the two coincide; a box-shaped surface gives the particles of
-//! `box = { min, max }`. The layers are then as thick as the surface is flat: along a curved
-//! surface the lattice's staircase puts particles anywhere within their band, and at a sharp
-//! concave edge the bands of the two faces meet at a line, not in a filled corner. A fluid point
-//! with δ > −WALL_CLEARANCE·l0 (behind the surface or within the clearance of it) is not created.
+//! `box = { min, max }`. Along a curved surface the lattice's staircase puts particles anywhere
+//! within their band, and where the surface is concave seen from the fluid (a container's
+//! corner) the bands are rounded about the edge, as distances from it are, where a tank's
+//! layers are square (`docs/geometry.md` on the limits). A fluid point with
+//! δ > −WALL_CLEARANCE·l0 (behind the surface or within the clearance of it) is not created.
 //!
 //! δ is exact near the surface and its sign from the pseudonormals of the closest feature
 //! (`surface`), found through a grid of cells (`signed_distance`).
@@ -31,20 +32,22 @@ use signed_distance::{Distance, SignedDistance};
 pub use surface::Point;
 use surface::Surface;
 
-/// An STL wall, read, placed and checked: ready to give its layers and to tell where fluid may be.
+/// An STL wall, read, placed, checked and filled: its layers, and where fluid may be.
 #[derive(Clone, Debug)]
 pub struct StlWall {
     distance: SignedDistance,
     inside: Inside,
     /// The lattice is origin + (k + ½)·l0.
     origin: Point,
+    /// The lattice points of the layers, each with its layer.
+    layers: Vec<(Point, usize)>,
 }
 
 impl StlWall {
     /// Reads the surface of `[[wall]] stl` (whose key is `key`, `wall[n].stl`), scales and moves
-    /// it, and checks it is a closed surface. `reach` [m] is the depth of its layers; `l0` [m]
-    /// the spacing. An error names `key.file` and the file, and says what is wrong.
-    pub fn load(stl: &StlSurface, key: &str, l0: f64, reach: f64) -> Result<Self> {
+    /// it, checks it is a closed surface, and fills its `layers` layers at spacing `l0` [m]. An
+    /// error names `key.file` and the file, and says what is wrong.
+    pub fn load(stl: &StlSurface, key: &str, l0: f64, layers: usize) -> Result<Self> {
         let path = Path::new(&stl.file);
         let fail = |message: String| Error::case(format!("{key}.file"), format!("{}: {message}", path.display()));
         let mesh = read::read(path).map_err(fail)?;
@@ -53,8 +56,22 @@ impl StlWall {
         let vertices = mesh.vertices.iter().map(|v| v * stl.scale + translate).collect();
         let surface = Surface::new(vertices, &mesh.triangles).map_err(|e| fail(e.to_string()))?;
         let origin = point(&stl.lattice_origin).unwrap_or_else(|| surface.bounds().0);
-        let distance = SignedDistance::new(surface, reach, l0.max(reach / 2.0));
-        Ok(Self { distance, inside: stl.inside, origin })
+        let depth = layers as f64 * l0;
+        let distance = SignedDistance::new(surface, depth, l0.max(depth / 2.0));
+        let mut wall = Self { distance, inside: stl.inside, origin, layers: Vec::new() };
+        wall.layers = wall.fill(l0, layers);
+        if wall.layers.is_empty() {
+            return Err(fail(format!(
+                "no lattice point lies within {depth} m of the surface on its solid side: it is thinner than the spacing ({l0} m), or between the lattice's points"
+            )));
+        }
+        Ok(wall)
+    }
+
+    /// The lattice points of the layers, each with its layer (0 the wall layer next to the
+    /// surface), in a fixed order.
+    pub fn layers(&self) -> &[(Point, usize)] {
+        &self.layers
     }
 
     /// A signed distance (positive outside the surface) as the depth δ on the solid side.
@@ -67,7 +84,7 @@ impl StlWall {
 
     /// The lattice points with 0 < δ ≤ layers·l0, each with its layer ⌈δ/l0⌉ − 1, in a fixed
     /// order (the grid's near cells in turn, lattice order within each).
-    pub fn layers(&self, l0: f64, layers: usize) -> Vec<(Point, usize)> {
+    fn fill(&self, l0: f64, layers: usize) -> Vec<(Point, usize)> {
         let thickness = layers as f64 * l0;
         let half_side = 0.5 * self.distance.cell_size();
         let half_diagonal = 3f64.sqrt() * half_side;
@@ -106,7 +123,7 @@ impl StlWall {
     }
 
     /// Whether a fluid point lies on the solid side of the surface or within `clearance` [m]
-    /// of it (`clearance` must not exceed the reach the wall was loaded with).
+    /// of it (`clearance` must not exceed the depth of the layers).
     pub fn behind(&self, x: &Point, clearance: f64) -> bool {
         match self.distance.at(x) {
             Distance::Near(signed) => self.depth(signed) > -clearance,
@@ -180,14 +197,14 @@ mod tests {
         println!("{} triangles, chordal error {chordal:.3e} m", triangles.len());
         let file = write("sphere.stl", &ascii(&vertices, &triangles));
         let started = std::time::Instant::now();
-        let wall = StlWall::load(&stl(file, Inside::Solid), "wall[0].stl", l0, layers as f64 * l0).unwrap();
-        let built = wall.layers(l0, layers);
+        let wall = StlWall::load(&stl(file, Inside::Solid), "wall[0].stl", l0, layers).unwrap();
+        let built = wall.layers();
         println!("{} particles in {:.2} s", built.len(), started.elapsed().as_secs_f64());
         let origin = wall.origin;
         assert!((origin - centre.add_scalar(-radius)).amax() < 1e-6, "the lattice origin is the bounding box's corner: {origin:?}");
         let mut worst: f64 = 0.0;
         let mut found = std::collections::HashSet::new();
-        for (x, layer) in &built {
+        for (x, layer) in built {
             let depth = radius - (x - centre).norm();
             let (low, high) = (*layer as f64 * l0, (*layer + 1) as f64 * l0);
             worst = worst.max(low - depth).max(depth - high);
@@ -225,8 +242,8 @@ mod tests {
         let (l0, layers) = (0.05, 3);
         let (vertices, triangles) = cuboid(Point::zeros(), Point::new(0.4, 0.3, 0.25));
         let file = write("container.stl", &ascii(&vertices, &triangles));
-        let wall = StlWall::load(&stl(file, Inside::Fluid), "wall[0].stl", l0, layers as f64 * l0).unwrap();
-        let built = wall.layers(l0, layers);
+        let wall = StlWall::load(&stl(file, Inside::Fluid), "wall[0].stl", l0, layers).unwrap();
+        let built = wall.layers();
         // Brute force: lattice points outside the box with their Euclidean distance in a band.
         let distance = |x: &Point| Point::from_fn(|k, _| (-x[k]).max(x[k] - [0.4, 0.3, 0.25][k]).max(0.0)).norm();
         let mut expected = Vec::new();
@@ -261,11 +278,10 @@ mod tests {
         let (vertices, triangles) = icosphere(Point::zeros(), radius, 5);
         let file = write("large.stl", &ascii(&vertices, &triangles));
         let started = std::time::Instant::now();
-        let wall = StlWall::load(&stl(file, Inside::Solid), "wall[0].stl", l0, layers as f64 * l0).unwrap();
-        let loaded = started.elapsed().as_secs_f64();
-        let built = wall.layers(l0, layers);
+        let wall = StlWall::load(&stl(file, Inside::Solid), "wall[0].stl", l0, layers).unwrap();
         let total = started.elapsed().as_secs_f64();
-        println!("{} triangles, {} particles: read and grid {loaded:.2} s, total {total:.2} s", triangles.len(), built.len());
+        let built = wall.layers();
+        println!("{} triangles, {} particles in {total:.2} s", triangles.len(), built.len());
         assert!(built.len() > 100_000, "{} particles", built.len());
         assert!(total < LARGE_MESH_SECONDS, "{total:.1} s");
     }

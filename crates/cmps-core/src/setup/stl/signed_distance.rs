@@ -93,17 +93,15 @@ impl SignedDistance {
         // Their lists: the triangles within two half diagonals of the centre's own distance (a
         // triangle farther is farther from every point of the cell than the closest one), as a
         // counting sort of the (near cell, triangle) pairs.
-        let near_index = |cells: &[Cell], flat: usize| match cells[flat] {
-            Cell::Near(n) => n as usize,
-            Cell::Far(_) => unreachable!("only near cells are listed"),
-        };
         let mut pairs: Vec<(u32, u32)> = Vec::new();
         for t in 0..grid.surface.len() {
             let cells = &grid.cells;
             let is_near = |flat: usize| matches!(cells[flat], Cell::Near(_));
             grid.for_each_cell_within(t, list_radius, is_near, |flat, distance| {
-                if distance <= nearest[flat] + 2.0 * half_diagonal + RADIUS_SLACK * h {
-                    pairs.push((near_index(cells, flat) as u32, t as u32));
+                if let Cell::Near(n) = cells[flat]
+                    && distance <= nearest[flat] + 2.0 * half_diagonal + RADIUS_SLACK * h
+                {
+                    pairs.push((n, t as u32));
                 }
             });
         }
