@@ -159,8 +159,14 @@ fn hydrostatic_3d_with_a_box_obstacle_holds_still() {
 }
 
 /// A sphere read from an STL file (320 triangles, radius 3 l0, held in the middle of the water)
-/// holds the water as the box does: the pressure around and above it matches ρ g depth within
-/// the plain tank's tolerance, and no flow starts (measured: see the test's output).
+/// holds the water as the box does: the pressure around it matches ρ g depth within the plain
+/// tank's tolerance, and no flow starts. Measured: relative L2 error 4.5 % over 68 inner
+/// particles (the box's 2.5 % over 184), largest speed 0.31 m/s (0.20 m/s next to the sphere).
+/// The sphere fills most of the inner region, so its inner particles are all next to it and
+/// shallower than the box case's; the error of both is mostly a uniform excess of 50–90 Pa
+/// (the measured surface a few mm below the pressure's), which weighs more at shallow depth.
+/// Resting on the floor instead (centre 3 l0 up) the error is 6.5 % over 120 particles, from
+/// the same excess.
 #[test]
 fn hydrostatic_3d_with_an_stl_sphere_holds_still() {
     let (error, max_speed) = hydrostatic_run::<3>("cases/hydrostatic_stl_3d.toml", &[]);
