@@ -131,6 +131,10 @@ pub fn closest_on_triangle(p: &Point, a: &Point, b: &Point, c: &Point) -> Closes
     at(a + ab * (vb * denominator) + ac * (vc * denominator), Feature::Face)
 }
 
+/// Each undirected edge (low vertex, high vertex) with its uses: triangle, local edge, and
+/// whether it runs low → high there.
+type Edges = BTreeMap<(usize, usize), Vec<(usize, usize, bool)>>;
+
 /// A closed, consistently oriented triangle mesh (normals by the right-hand rule pointing out)
 /// with the pseudonormals of its faces, edges and vertices.
 #[derive(Clone, Debug)]
@@ -161,8 +165,7 @@ impl Surface {
         if triangles.is_empty() {
             return Err(SurfaceError::Empty);
         }
-        // Each undirected edge (low, high) with its uses: triangle, local edge, whether it runs low → high.
-        let mut edges: BTreeMap<(usize, usize), Vec<(usize, usize, bool)>> = BTreeMap::new();
+        let mut edges = Edges::new();
         for (t, corners) in triangles.iter().enumerate() {
             for e in 0..3 {
                 let (from, to) = (corners[e], corners[(e + 1) % 3]);
