@@ -15,7 +15,7 @@ const WARM_UP_STEPS: usize = 3;
 const BRUTE_FORCE_SIZES: [usize; 2] = [1_000, 4_000];
 
 fn positions(n: usize) -> (Simulation<2>, f64) {
-    let (simulation, _) = common::warmed_up(n, "mps", "amg", WARM_UP_STEPS);
+    let (simulation, _) = common::warmed_up::<2>(&common::dam_break(n, "mps", "amg"), WARM_UP_STEPS);
     let cutoff = simulation.case().largest_radius();
     (simulation, cutoff)
 }

@@ -23,7 +23,7 @@ const PRECONDITIONERS: [(&str, Preconditioner); 3] = [("jacobi", Preconditioner:
 
 fn pressure_solve(c: &mut Criterion) {
     for n in common::sizes() {
-        let (simulation, _) = common::warmed_up(n, "mps", "amg", WARM_UP_STEPS);
+        let (simulation, _) = common::warmed_up::<2>(&common::dam_break(n, "mps", "amg"), WARM_UP_STEPS);
         let case = simulation.case().clone();
         let p = &simulation.particles;
         let space = simulation.space();

@@ -2,14 +2,15 @@
 """The performance table of the criterion benches (benches/*.rs).
 
     cargo bench -p cmps-validation            # CMPS_BENCH_LARGE=1 adds 3·10⁵ and 10⁶ particles
+                                              # (2D) and 10⁶ (3D)
     python scripts/bench_table.py             # reads <target>/criterion/, runs two short cases
 
 Reads criterion's medians (<target>/criterion/<group>/<bench>/<N>/new/estimates.json) and the
 benches' side files (<target>/criterion/cmps-meta/*.json: particle, unknown, non-zero and pair
 counts, CG iterations), and prints: the STREAM triad bandwidth of this machine; neighbour
 search and SpMV throughput against it; assembly and CG solve times per preconditioner; the full
-time step per particle and in particle-steps per second, with the 1 → 2 thread speed-up. Then,
-unless --no-run, it runs the dam break for 0.05 s at ≈ 10⁴ particles with each preconditioner
+time step per particle and in particle-steps per second, with the 1 → 2 thread speed-up, of the
+2D dam break and of the 3D SPHERIC Test 2. Then, unless --no-run, it runs the dam break for 0.05 s at ≈ 10⁴ particles with each preconditioner
 and prints the CG iterations per step from its diagnostics.csv.
 
 Bytes are counted as the minimum traffic of each kernel (every array read or written once), so
@@ -170,23 +171,26 @@ def main():
     print("\nv0 = the first version (triplet assembly, faer's sequential SpMV, Jacobi), assembly included;"
           " the other solve columns exclude assembly (see the assemble column).")
 
-    # Full time step.
-    rows = []
-    for method in ("mps", "cmps"):
-        for n in results.sizes(f"step_{method}"):
-            m = results.meta(f"step_{method}_{n}")
-            t1, mark = results.timed(f"step_{method}", "t1", n, m, "single_seconds_t1")
-            t2, _ = results.timed(f"step_{method}", "t2", n, m, "single_seconds_t2")
-            particles = m["particles"]
-            cells = [method.upper() + mark, particles, m["fluid_particles"]]
-            for t in (t1, t2):
-                cells += [fmt_time(t), f"{t / particles * 1e6:.2f}" if t else "—", f"{particles / t:.3e}" if t else "—"]
-            cells += [f"{t1 / t2:.2f}×" if t1 and t2 else "—", m["cg_iterations_per_step"]]
-            rows.append(cells)
-    print("\n(*: timed once by the bench, not by criterion: sizes above 1.5·10⁵ particles)")
-    table("One time step of the dam break (AMG)",
-          ["method", "particles", "fluid", "1 thread", "µs/particle", "particle-steps/s", "2 threads", "µs/particle", "particle-steps/s",
-           "speed-up", "CG it/step"], rows)
+    # Full time step, 2D and 3D.
+    for group, scene in (("step", "the dam break (2D)"), ("step3d", "SPHERIC Test 2 (3D)")):
+        rows = []
+        for method in ("mps", "cmps"):
+            for n in results.sizes(f"{group}_{method}"):
+                m = results.meta(f"{group}_{method}_{n}")
+                t1, mark = results.timed(f"{group}_{method}", "t1", n, m, "single_seconds_t1")
+                t2, _ = results.timed(f"{group}_{method}", "t2", n, m, "single_seconds_t2")
+                particles = m["particles"]
+                cells = [method.upper() + mark, particles, m["fluid_particles"]]
+                for t in (t1, t2):
+                    cells += [fmt_time(t), f"{t / particles * 1e6:.2f}" if t else "—", f"{particles / t:.3e}" if t else "—"]
+                cells += [f"{t1 / t2:.2f}×" if t1 and t2 else "—", m["cg_iterations_per_step"]]
+                rows.append(cells)
+        if not rows:
+            continue
+        print("\n(*: timed once by the bench, not by criterion: sizes above 1.5·10⁵ particles)")
+        table(f"One time step of {scene} (AMG)",
+              ["method", "particles", "fluid", "1 thread", "µs/particle", "particle-steps/s", "2 threads", "µs/particle", "particle-steps/s",
+               "speed-up", "CG it/step"], rows)
 
     if args.no_run:
         return

@@ -1,6 +1,7 @@
-//! Shared set-up of the criterion benches: the dam break of `cases/dam_break_2d.toml` at a
-//! spacing chosen for a particle count, the bench sizes, and the side files (JSON) that
-//! `scripts/bench_table.py` reads next to criterion's estimates.
+//! Shared set-up of the criterion benches: the dam break of `cases/dam_break_2d.toml` (2D) and
+//! of `cases/spheric2_dam_break_3d.toml` (3D) at a spacing chosen for a particle count, the
+//! bench sizes, and the side files (JSON) that `scripts/bench_table.py` reads next to
+//! criterion's estimates.
 
 #![allow(dead_code)]
 
@@ -33,6 +34,22 @@ pub fn sizes() -> Vec<usize> {
     let mut sizes = vec![10_000, 100_000];
     if large() {
         sizes.extend([300_000, 1_000_000]);
+    }
+    sizes
+}
+
+/// Particle count of the 3D scene in test mode: the case's walls keep their four layers inside
+/// its domain at spacings up to 0.05 m, about 3·10⁴ particles.
+const TEST_MODE_SIZE_3D: usize = 30_000;
+
+/// Particle counts of the 3D scene: 10⁵, and 10⁶ with `CMPS_BENCH_LARGE=1`.
+pub fn sizes_3d() -> Vec<usize> {
+    if test_mode() {
+        return vec![TEST_MODE_SIZE_3D];
+    }
+    let mut sizes = vec![100_000];
+    if large() {
+        sizes.push(1_000_000);
     }
     sizes
 }
@@ -76,8 +93,7 @@ pub fn spacing_for(n: usize) -> f64 {
 /// The dam-break case with about `n` particles, the given pressure gradient ("mps" | "cmps")
 /// and preconditioner, and an end time far away (a bench steps as long as it likes).
 pub fn dam_break(n: usize, method: &str, preconditioner: &str) -> Case {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("cases/dam_break_2d.toml");
-    let text = std::fs::read_to_string(&path).expect("cases/dam_break_2d.toml");
+    let text = case_text("dam_break_2d");
     let l0 = spacing_for(n);
     let overrides = [
         ("particles.spacing".to_string(), format!("{l0:e}")),
@@ -91,10 +107,50 @@ pub fn dam_break(n: usize, method: &str, preconditioner: &str) -> Case {
     Case::from_toml_str_with_overrides(&text, &overrides).expect("valid dam-break case")
 }
 
-/// A dam break of about `n` particles after `steps` steps (the collapse under way, warm
-/// pressures), with the mean CG iterations of those steps.
-pub fn warmed_up(n: usize, method: &str, preconditioner: &str, steps: usize) -> (Simulation<2>, f64) {
-    let mut simulation = Simulation::<2>::new(&dam_break(n, method, preconditioner)).expect("simulation");
+/// SPHERIC Test 2 (cases/spheric2_dam_break_3d.toml) with about `n` particles (fluid, wall and
+/// dummy: the walls are most of them at coarse spacings), the given pressure gradient and
+/// preconditioner, the case's own time-step control and an end time far away.
+pub fn spheric2(n: usize, method: &str, preconditioner: &str) -> Case {
+    let text = case_text("spheric2_dam_break_3d");
+    let with = |l0: f64| {
+        let overrides = [
+            ("particles.spacing".to_string(), format!("{l0:e}")),
+            ("time.end".to_string(), "100.0".to_string()),
+            ("method.pressure_gradient".to_string(), format!("\"{method}\"")),
+            ("solver.preconditioner".to_string(), format!("\"{preconditioner}\"")),
+        ];
+        Case::from_toml_str_with_overrides(&text, &overrides).expect("valid SPHERIC case")
+    };
+    // The count falls monotonically with the spacing: bisect on the case's own estimate.
+    let (mut fine, mut coarse) = (SPHERIC_FINEST, SPHERIC_COARSEST);
+    for _ in 0..SPACING_BISECTIONS {
+        let mid = 0.5 * (fine + coarse);
+        if with(mid).estimate_size().particles > n as f64 {
+            fine = mid;
+        } else {
+            coarse = mid;
+        }
+    }
+    with(0.5 * (fine + coarse))
+}
+
+/// Bracket of the SPHERIC scene's spacing [m]: about 1.6·10⁶ particles at the finer end (a
+/// finer one the case's memory check may refuse), and at the coarser the largest spacing whose
+/// wall layers stay inside the case's domain.
+const SPHERIC_FINEST: f64 = 0.009;
+const SPHERIC_COARSEST: f64 = 0.05;
+/// Halvings of the bracket: the spacing to 0.05 m / 2¹⁶, the count to well under 0.1 %.
+const SPACING_BISECTIONS: usize = 16;
+
+fn case_text(name: &str) -> String {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("cases/{name}.toml"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A simulation of `case` after `steps` steps (the collapse under way, warm pressures), with
+/// the mean CG iterations of those steps.
+pub fn warmed_up<const D: usize>(case: &Case, steps: usize) -> (Simulation<D>, f64) {
+    let mut simulation = Simulation::<D>::new(case).expect("simulation");
     let mut iterations = 0;
     for _ in 0..steps {
         iterations += simulation.step().expect("warm-up step").cg_iterations;
