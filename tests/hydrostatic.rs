@@ -3,7 +3,7 @@
 //! cases/hydrostatic_stl_3d.toml with a sphere read from an STL file): after settling, the
 //! pressure of inner fluid particles matches ρ g (y_s − y), y_s the free-surface height.
 
-use cmps_core::setup::case::Case;
+use cmps_core::setup::case::{Case, Region};
 use cmps_core::model::particles::Kind;
 use cmps_core::scheme::Simulation;
 use cmps_core::setup::stl::StlWall;
@@ -13,6 +13,10 @@ use cmps_core::setup::stl::StlWall;
 /// run the systematic error (the surface sits half a spacing off, walls are a one-sided stencil)
 /// is what remains, and that is a few percent at 40 particles of depth.
 const PRESSURE_TOLERANCE: f64 = 0.05;
+/// The STL sphere's pressure tolerance. Its case is 12 particles deep (0.3 m at l0 = 0.025 m),
+/// not 40, and its inner particles are all next to the sphere: measured 4.5 % over 68 inner
+/// particles (see its test), a margin of a third.
+const STL_PRESSURE_TOLERANCE: f64 = 0.06;
 /// Inner particles: at least this many spacings from the walls and the surface.
 const INNER_MARGIN: f64 = 3.0;
 /// "Next to an obstacle": within this many spacings of its bounding box.
@@ -20,11 +24,23 @@ const NEAR_BOX: f64 = 2.0;
 /// Pressure is averaged over this last fraction of the run.
 const AVERAGE_FRACTION: f64 = 0.3;
 
-/// The relative L2 error of the time-averaged pressure of the inner particles (at least
-/// INNER_MARGIN spacings from the tank's walls and the surface; those next to a box obstacle
-/// count) and the largest fluid speed over the averaging window [m/s] (printed with that of the
-/// particles within NEAR_BOX spacings of an obstacle, a box or an STL surface).
-fn hydrostatic_run<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> (f64, f64) {
+/// What a run of still water measured.
+struct Still {
+    /// The relative L2 error of the time-averaged pressure of the inner particles (at least
+    /// INNER_MARGIN spacings from the tank's walls and the surface; those next to an obstacle
+    /// count).
+    error: f64,
+    /// The largest fluid speed over the averaging window [m/s].
+    max_speed: f64,
+    /// The largest speed over the averaging window of the fluid particles within NEAR_BOX
+    /// spacings of an obstacle's bounding box (a box or an STL surface) [m/s].
+    near_obstacle_speed: f64,
+    /// √(g h) [m/s], g the case's gravity and h the height of its (first) region of water.
+    celerity: f64,
+}
+
+/// Runs a case of still water in a tank and measures it ([`Still`]).
+fn hydrostatic_run<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> Still {
     let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     let case = Case::from_path(std::path::Path::new(path)).and_then(|c| c.with_overrides(&overrides)).expect("valid case");
     let mut sim = Simulation::<D>::new(&case).expect("simulation");
@@ -33,6 +49,10 @@ fn hydrostatic_run<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> (f
     let g = case.fluid.gravity.iter().map(|x| x * x).sum::<f64>().sqrt();
     let rho = case.fluid.density;
     let up = D - 1;
+    let depth = match &case.fluid.region[0] {
+        Region::Box { min, max, .. } => max[up] - min[up],
+        other => panic!("{path}: the water is a box region, not {other:?}"),
+    };
     let n = sim.particles.len();
     let mut sum_p = vec![0.0; n];
     let mut sum_y = vec![0.0; n];
@@ -100,11 +120,11 @@ fn hydrostatic_run<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> (f
     assert!(count > 10, "too few inner particles ({count})");
     let error = (err2 / ref2).sqrt();
     println!("{path}: relative L2 pressure error {error:.4} over {count} inner particles, y_s = {y_s:.4} m, largest speed {max_speed:.2e} m/s ({near_box_speed:.2e} m/s next to an obstacle)");
-    (error, max_speed)
+    Still { error, max_speed, near_obstacle_speed: near_box_speed, celerity: (g * depth).sqrt() }
 }
 
 fn hydrostatic_error<const D: usize>(path: &str, overrides: &[(&str, &str)]) -> f64 {
-    hydrostatic_run::<D>(path, overrides).0
+    hydrostatic_run::<D>(path, overrides).error
 }
 
 #[test]
@@ -146,21 +166,36 @@ fn hydrostatic_2d_with_normal_wall_repulsion() {
 /// free surface stirring (measured largest speed 0.24 m/s without the box, 0.34 m/s with it,
 /// 0.20 m/s next to the box). The bound catches a box that leaks or drives a flow, not that.
 const STILL_SPEED: f64 = 0.25;
+/// Largest speed next to an obstacle (within NEAR_BOX spacings of its bounding box), relative
+/// to √(g h): measured 0.20 m/s (0.12 √(g h)) next to the box and next to the STL sphere; the
+/// bound, 0.26 m/s, is a margin of 30 %. A leaking obstacle drives its flow there first.
+const NEAR_OBSTACLE_SPEED: f64 = 0.15;
+
+/// The case of an obstacle in still water holds it: the relative L2 pressure error below
+/// `tolerance`, the largest speed below STILL_SPEED √(g h), and that next to the obstacle below
+/// NEAR_OBSTACLE_SPEED √(g h).
+fn obstacle_holds_still(path: &str, tolerance: f64) {
+    let Still { error, max_speed, near_obstacle_speed, celerity } = hydrostatic_run::<3>(path, &[]);
+    assert!(error < tolerance, "relative L2 error {error:.4} exceeds {tolerance}");
+    assert!(max_speed < STILL_SPEED * celerity, "largest speed {max_speed:.3e} m/s exceeds {STILL_SPEED} √(g h) = {:.3e} m/s", STILL_SPEED * celerity);
+    assert!(
+        near_obstacle_speed < NEAR_OBSTACLE_SPEED * celerity,
+        "largest speed next to the obstacle {near_obstacle_speed:.3e} m/s exceeds {NEAR_OBSTACLE_SPEED} √(g h) = {:.3e} m/s",
+        NEAR_OBSTACLE_SPEED * celerity
+    );
+}
 
 /// The box's faces hold the water: the pressure above and beside the box (whose neighbours
 /// include the box's wall particles) matches ρ g depth as in the plain tank (measured relative
 /// L2 error 2.5 %, 184 inner particles), and no flow starts.
 #[test]
 fn hydrostatic_3d_with_a_box_obstacle_holds_still() {
-    let (error, max_speed) = hydrostatic_run::<3>("cases/hydrostatic_box_3d.toml", &[]);
-    let scale = (9.81_f64 * 0.3).sqrt();
-    assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
-    assert!(max_speed < STILL_SPEED * scale, "largest speed {max_speed:.3e} m/s exceeds {STILL_SPEED} √(g h) = {:.3e} m/s", STILL_SPEED * scale);
+    obstacle_holds_still("cases/hydrostatic_box_3d.toml", PRESSURE_TOLERANCE);
 }
 
 /// A sphere read from an STL file (320 triangles, radius 3 l0, held in the middle of the water)
-/// holds the water as the box does: the pressure around it matches ρ g depth within the plain
-/// tank's tolerance, and no flow starts. Measured: relative L2 error 4.5 % over 68 inner
+/// holds the water as the box does: the pressure around it matches ρ g depth (within
+/// STL_PRESSURE_TOLERANCE), and no flow starts. Measured: relative L2 error 4.5 % over 68 inner
 /// particles (the box's 2.5 % over 184), largest speed 0.31 m/s (0.20 m/s next to the sphere).
 /// The sphere fills most of the inner region, so its inner particles are all next to it and
 /// shallower than the box case's; the error of both is mostly a uniform excess of 50–90 Pa
@@ -169,8 +204,5 @@ fn hydrostatic_3d_with_a_box_obstacle_holds_still() {
 /// the same excess.
 #[test]
 fn hydrostatic_3d_with_an_stl_sphere_holds_still() {
-    let (error, max_speed) = hydrostatic_run::<3>("cases/hydrostatic_stl_3d.toml", &[]);
-    let scale = (9.81_f64 * 0.3).sqrt();
-    assert!(error < PRESSURE_TOLERANCE, "relative L2 error {error:.4} exceeds {PRESSURE_TOLERANCE}");
-    assert!(max_speed < STILL_SPEED * scale, "largest speed {max_speed:.3e} m/s exceeds {STILL_SPEED} √(g h) = {:.3e} m/s", STILL_SPEED * scale);
+    obstacle_holds_still("cases/hydrostatic_stl_3d.toml", STL_PRESSURE_TOLERANCE);
 }

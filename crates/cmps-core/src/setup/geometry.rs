@@ -70,13 +70,7 @@ fn build_with<const D: usize>(case: &Case, stl: &[Option<StlWall>]) -> Built<D> 
             let last = p.len() - 1;
             [seam_at(case, &p[0], &p[1]), seam_at(case, &p[last], &p[last - 1])]
         });
-        let particles = match &stl[index] {
-            Some(surface) => {
-                let kind_of = |layer: usize| if layer < wall.wall_layers { Kind::Wall } else { Kind::Dummy };
-                surface.layers().iter().map(|(x, layer)| (Vector::<D>::from_fn(|k, _| x[k]), kind_of(*layer))).collect()
-            }
-            None => wall_particles::<D>(wall, l0, seam),
-        };
+        let particles = wall_particles::<D>(wall, stl[index].as_ref(), l0, seam);
         boundary.extend(particles.into_iter().map(|(x, kind)| (x, kind, u, index)));
     }
     // Wall layers before dummy layers, so that a duplicate keeps the wall particle.
@@ -101,10 +95,7 @@ fn build_with<const D: usize>(case: &Case, stl: &[Option<StlWall>]) -> Built<D> 
     let gravity = case.fluid.gravity.iter().map(|g| g * g).sum::<f64>().sqrt();
     for region in &case.fluid.region {
         for (x, u) in fill_region::<D>(region, l0, gravity) {
-            let behind = |(wall, surface): (&Wall, &Option<StlWall>)| match surface {
-                Some(surface) => surface.behind(&point(&x), WALL_CLEARANCE * l0),
-                None => behind_wall::<D>(wall, &x, l0),
-            };
+            let behind = |(wall, surface): (&Wall, &Option<StlWall>)| behind_wall::<D>(wall, surface.as_ref(), &x, l0);
             if case.wall.iter().zip(stl).any(behind) || near_boundary(&x) {
                 continue;
             }
@@ -266,11 +257,14 @@ fn lattice<const D: usize>(counts: [usize; D]) -> impl Iterator<Item = [usize; D
     })
 }
 
-/// The particles of one wall; `seam` says which open ends of a polyline lie on a periodic face.
-fn wall_particles<const D: usize>(wall: &Wall, l0: f64, seam: [bool; 2]) -> Vec<(Vector<D>, Kind)> {
+/// The particles of one wall; `stl` is its surface, read and filled, if it is an STL wall (none
+/// else: [`stl_walls`]), and `seam` says which open ends of a polyline lie on a periodic face.
+fn wall_particles<const D: usize>(wall: &Wall, stl: Option<&StlWall>, l0: f64, seam: [bool; 2]) -> Vec<(Vector<D>, Kind)> {
     let layers = wall.wall_layers + wall.dummy_layers;
     let kind_of = |layer: usize| if layer < wall.wall_layers { Kind::Wall } else { Kind::Dummy };
-    if let Some(points) = &wall.polyline {
+    if let Some(surface) = stl {
+        surface.layers().iter().map(|(x, layer)| (Vector::<D>::from_fn(|k, _| x[k]), kind_of(*layer))).collect()
+    } else if let Some(points) = &wall.polyline {
         let vertices: Vec<Vector2<f64>> = points.iter().map(|p| Vector2::new(p[0], p[1])).collect();
         (0..layers)
             .flat_map(|layer| {
@@ -406,10 +400,13 @@ fn box_particles<const D: usize>(solid: &SolidBox, l0: f64, layers: usize) -> Ve
         .collect()
 }
 
-/// Whether a fluid lattice point lies behind (or within WALL_CLEARANCE·l0 of) a wall surface.
-fn behind_wall<const D: usize>(wall: &Wall, x: &Vector<D>, l0: f64) -> bool {
+/// Whether a fluid lattice point lies behind (or within WALL_CLEARANCE·l0 of) a wall surface;
+/// `stl` is the wall's surface if it is an STL wall, as for [`wall_particles`].
+fn behind_wall<const D: usize>(wall: &Wall, stl: Option<&StlWall>, x: &Vector<D>, l0: f64) -> bool {
     let clearance = WALL_CLEARANCE * l0;
-    if let Some(points) = &wall.polyline {
+    if let Some(surface) = stl {
+        surface.behind(&point(x), clearance)
+    } else if let Some(points) = &wall.polyline {
         let p = Vector2::new(x[0], x[1]);
         let mut best = (f64::INFINITY, 0.0);
         for s in 1..points.len() {
@@ -580,7 +577,7 @@ mod tests {
             dummy_layers: 2,
             velocity: None,
         };
-        let particles = wall_particles::<2>(&wall, l0, [false; 2]);
+        let particles = wall_particles::<2>(&wall, None, l0, [false; 2]);
         // Each layer j is an open rectangle at offset (j + ½) l0: every point is on the lattice
         // (k + ½) l0, and the corner points (−(j + ½) l0, −(j + ½) l0) are present.
         for (x, _) in &particles {
@@ -695,8 +692,8 @@ mod tests {
             velocity: None,
         };
         let key = |x: &Vector<D>| -> Vec<i64> { (0..D).map(|k| ((x[k] - min[k]) / l0 - 0.5).round() as i64).collect() };
-        let mut built: Vec<(Vec<i64>, Kind)> = wall_particles::<D>(&wall, l0, [false; 2]).iter().map(|(x, kind)| (key(x), *kind)).collect();
-        for (x, _) in wall_particles::<D>(&wall, l0, [false; 2]) {
+        let mut built: Vec<(Vec<i64>, Kind)> = wall_particles::<D>(&wall, None, l0, [false; 2]).iter().map(|(x, kind)| (key(x), *kind)).collect();
+        for (x, _) in wall_particles::<D>(&wall, None, l0, [false; 2]) {
             let cell = Vector::<D>::from_fn(|k, _| (x[k] - min[k]) / l0 - 0.5);
             assert!((cell - cell.map(f64::round)).amax() < 1e-9, "{x:?} is off the lattice through box.min");
         }
@@ -789,7 +786,7 @@ mod tests {
         let p = build::<3>(&case).unwrap().particles;
         assert_eq!(p.fluid_count(), 12 * 8 * 6 - 4 * 4 * 4, "fluid particles");
         let (tank, solid) = (&case.wall[0], &case.wall[1]);
-        let expected_boundary = wall_particles::<3>(tank, l0, [false; 2]).len() + wall_particles::<3>(solid, l0, [false; 2]).len();
+        let expected_boundary = wall_particles::<3>(tank, None, l0, [false; 2]).len() + wall_particles::<3>(solid, None, l0, [false; 2]).len();
         assert_eq!(p.len() - p.fluid_count(), expected_boundary, "boundary particles (none merged: the box's bottom is l0 above the floor's)");
         for i in (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid) {
             let x = p.position[i];

@@ -305,12 +305,14 @@ pub struct SolidBox {
 }
 
 /// A wall's closed surface read from an STL file (`[[wall]] stl = { file = ..., inside = ... }`,
-/// 3D only). The mesh must be closed (every edge shared by two triangles), consistently
-/// oriented, with its normals (the right-hand rule on each triangle's vertex order; the facet
-/// normals written in the file are not read) pointing out of the volume it encloses. Triangles
-/// of zero area are skipped. A lattice point is a wall particle where its distance from the
-/// surface on the solid side is in (0, wall_layers·l0], a dummy one in (wall_layers·l0,
-/// (wall_layers + dummy_layers)·l0].
+/// 3D only). The mesh must be closed and manifold (every edge shared by exactly two triangles),
+/// consistently oriented, with its normals (the right-hand rule on each triangle's vertex order;
+/// the facet normals written in the file are not read) pointing out of the volume it encloses.
+/// It may hold several bodies (an ASCII file several `solid` blocks, read as one mesh), each
+/// enclosing a positive volume but for a cavity inside another, whose normals point into the
+/// cavity. Triangles of zero area are skipped. A lattice point is a wall particle where its
+/// distance from the surface on the solid side is in (0, wall_layers·l0], a dummy one in
+/// (wall_layers·l0, (wall_layers + dummy_layers)·l0].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StlSurface {
@@ -328,10 +330,11 @@ pub struct StlSurface {
     /// Displacement [m] of the scaled surface. Default: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub translate: Option<Vec<f64>>,
-    /// A point [m] of the lattice the particles sit on, origin + (k + ½)·l0 (the same rule as a
-    /// box region's from its `min`, so give the fluid region's `min` to put both on one
-    /// lattice). Default: the lower corner of the placed surface's bounding box, so a
-    /// box-shaped surface gets the lattice of `box = { min, max }`.
+    /// The corner [m] of the lattice the particles sit on: they are at lattice_origin + (k + ½)·l0
+    /// for integer k, half a spacing off it (the rule of a box region from its `min`: give the
+    /// fluid region's `min` to put both on one lattice, not a point of the lattice). Default: the
+    /// lower corner of the placed surface's bounding box, so a box-shaped surface gets the
+    /// lattice of `box = { min, max }`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lattice_origin: Option<Vec<f64>>,
 }

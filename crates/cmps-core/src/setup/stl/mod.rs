@@ -21,6 +21,8 @@
 mod read;
 mod signed_distance;
 mod surface;
+#[cfg(test)]
+mod temp_file;
 
 use std::path::Path;
 
@@ -28,7 +30,7 @@ use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::setup::case::{Inside, StlSurface};
-use signed_distance::{Distance, SignedDistance};
+use signed_distance::{Distance, SignedDistance, lattice_indices};
 pub use surface::Point;
 use surface::Surface;
 
@@ -46,14 +48,26 @@ pub struct StlWall {
 impl StlWall {
     /// Reads the surface of `[[wall]] stl` (whose key is `key`, `wall[n].stl`), scales and moves
     /// it, checks it is a closed surface, and fills its `layers` layers at spacing `l0` [m]. An
-    /// error names `key.file` and the file, and says what is wrong.
+    /// error names `key.file` and the file, and says what is wrong (`key.scale` if a vertex is
+    /// not finite once placed).
     pub fn load(stl: &StlSurface, key: &str, l0: f64, layers: usize) -> Result<Self> {
         let path = Path::new(&stl.file);
         let fail = |message: String| Error::case(format!("{key}.file"), format!("{}: {message}", path.display()));
         let mesh = read::read(path).map_err(fail)?;
         let point = |v: &Option<Vec<f64>>| v.as_ref().filter(|v| v.len() == 3).map(|v| Point::new(v[0], v[1], v[2]));
         let translate = point(&stl.translate).unwrap_or_else(Point::zeros);
-        let vertices = mesh.vertices.iter().map(|v| v * stl.scale + translate).collect();
+        let vertices: Vec<Point> = mesh.vertices.iter().map(|v| v * stl.scale + translate).collect();
+        if let Some(v) = vertices.iter().position(|x| !x.iter().all(|c| c.is_finite())) {
+            return Err(Error::case(
+                format!("{key}.scale"),
+                format!(
+                    "{}: the file's vertex {:?} is not finite once scaled by {:e} and moved by `translate`: `scale` or `translate` is too large",
+                    path.display(),
+                    mesh.vertices[v].as_slice(),
+                    stl.scale
+                ),
+            ));
+        }
         let surface = Surface::new(vertices, &mesh.triangles).map_err(|e| fail(e.to_string()))?;
         let origin = point(&stl.lattice_origin).unwrap_or_else(|| surface.bounds().0);
         let depth = layers as f64 * l0;
@@ -98,8 +112,8 @@ impl StlWall {
             // The lattice indices whose points may lie in the cell (one more each side for the
             // round-off; the cell of each point decides).
             let range: [(i64, i64); 3] = std::array::from_fn(|k| {
-                let index = |x: f64| (x - self.origin[k]) / l0 - 0.5;
-                (index(centre[k] - half_side).ceil() as i64 - 1, index(centre[k] + half_side).floor() as i64 + 1)
+                let (first, last) = lattice_indices(centre[k] - half_side, centre[k] + half_side, self.origin[k], l0);
+                (first as i64 - 1, last as i64 + 1)
             });
             let mut points = Vec::new();
             for k in range[2].0..=range[2].1 {
@@ -145,6 +159,7 @@ impl StlWall {
 #[cfg(test)]
 mod tests {
     use super::surface::fixtures::{cuboid, icosphere};
+    use super::temp_file::TempFile;
     use super::*;
 
     /// An ASCII STL of the triangles, in the file's own units.
@@ -161,14 +176,19 @@ mod tests {
         text + "endsolid test\n"
     }
 
-    fn write(name: &str, text: &str) -> String {
-        let path = std::env::temp_dir().join(format!("cmps-stl-wall-{}-{name}", std::process::id()));
-        std::fs::write(&path, text).unwrap();
-        path.display().to_string()
+    fn stl(file: &TempFile, inside: Inside) -> StlSurface {
+        StlSurface { file: file.name(), inside, scale: 1.0, translate: None, lattice_origin: None }
     }
 
-    fn stl(file: String, inside: Inside) -> StlSurface {
-        StlSurface { file, inside, scale: 1.0, translate: None, lattice_origin: None }
+    /// A placed vertex that is not finite (a scale too large for the file's coordinates) names
+    /// `scale`.
+    #[test]
+    fn a_vertex_out_of_range_once_scaled_is_refused() {
+        let (vertices, triangles) = cuboid(Point::zeros(), Point::repeat(1.0));
+        let file = TempFile::new("huge.stl", ascii(&vertices, &triangles));
+        let huge = StlSurface { scale: 1e308, translate: Some(vec![1e308, 0.0, 0.0]), ..stl(&file, Inside::Solid) };
+        let message = StlWall::load(&huge, "wall[0].stl", 0.1, 2).unwrap_err().to_string();
+        assert!(message.contains("wall[0].stl.scale") && message.contains("is not finite once scaled"), "{message}");
     }
 
     /// A sphere of radius R = 0.3 m as an icosphere of 5120 triangles (chordal error 0.34 mm),
@@ -195,13 +215,14 @@ mod tests {
         // The STL's f32 coordinates move a vertex by up to half an f32 ulp, 3e-8 m here.
         let tolerance = chordal + F32_ROUNDING;
         println!("{} triangles, chordal error {chordal:.3e} m", triangles.len());
-        let file = write("sphere.stl", &ascii(&vertices, &triangles));
+        let file = TempFile::new("sphere.stl", ascii(&vertices, &triangles));
         let started = std::time::Instant::now();
-        let wall = StlWall::load(&stl(file, Inside::Solid), "wall[0].stl", l0, layers).unwrap();
+        let wall = StlWall::load(&stl(&file, Inside::Solid), "wall[0].stl", l0, layers).unwrap();
         let built = wall.layers();
         println!("{} particles in {:.2} s", built.len(), started.elapsed().as_secs_f64());
         let origin = wall.origin;
-        assert!((origin - centre.add_scalar(-radius)).amax() < 1e-6, "the lattice origin is the bounding box's corner: {origin:?}");
+        // The extreme vertices lie on the axes through the centre, at ±R, less the f32 rounding.
+        assert!((origin - centre.add_scalar(-radius)).amax() <= F32_ROUNDING, "the lattice origin is the bounding box's corner: {origin:?}");
         let mut worst: f64 = 0.0;
         let mut found = std::collections::HashSet::new();
         for (x, layer) in built {
@@ -229,11 +250,15 @@ mod tests {
                 }
             }
         }
-        assert!(expected > built.len() * 9 / 10, "{expected} of {} particles checked", built.len());
+        assert!(expected as f64 > CHECKED_FRACTION * built.len() as f64, "{expected} of {} particles checked", built.len());
     }
 
     /// Half an ulp of f32 at 1 m, the coordinates' rounding in an STL file.
     const F32_ROUNDING: f64 = 6e-8;
+    /// The sphere test's brute force leaves out the lattice points within its tolerance (0.34 mm)
+    /// of a band's edge: 2.7 mm of the 80 mm depth (both sides of the 3 inner edges, one side of
+    /// the outer two), about 3.4 % of the particles; at least this fraction must be checked.
+    const CHECKED_FRACTION: f64 = 0.9;
 
     /// A container (`inside = "fluid"`): the layers lie outside the surface, and fluid is
     /// behind it outside, or within the clearance inside.
@@ -241,8 +266,8 @@ mod tests {
     fn a_container_has_its_layers_outside_and_its_fluid_inside() {
         let (l0, layers) = (0.05, 3);
         let (vertices, triangles) = cuboid(Point::zeros(), Point::new(0.4, 0.3, 0.25));
-        let file = write("container.stl", &ascii(&vertices, &triangles));
-        let wall = StlWall::load(&stl(file, Inside::Fluid), "wall[0].stl", l0, layers).unwrap();
+        let file = TempFile::new("container.stl", ascii(&vertices, &triangles));
+        let wall = StlWall::load(&stl(&file, Inside::Fluid), "wall[0].stl", l0, layers).unwrap();
         let built = wall.layers();
         // Brute force: lattice points outside the box with their Euclidean distance in a band.
         let distance = |x: &Point| Point::from_fn(|k, _| (-x[k]).max(x[k] - [0.4, 0.3, 0.25][k]).max(0.0)).norm();
@@ -269,16 +294,43 @@ mod tests {
         assert!(wall.behind(&Point::new(3.0, 0.15, 0.1), clearance), "outside, far");
     }
 
+    /// A thick obstacle (a cube of 20 l0 with 2 layers): the grid's cells in its core are far,
+    /// and `behind` takes their side there: a fluid point deep inside is behind the surface, one
+    /// in a far cell outside is not (and the other way round for the same cube as a container).
+    /// The layers are the cube's 20³ lattice points less the 16³ of its core.
+    #[test]
+    fn the_core_of_a_thick_obstacle_is_far_and_behind_the_surface() {
+        let (l0, layers, side) = (0.05, 2, 1.0);
+        let (vertices, triangles) = cuboid(Point::zeros(), Point::repeat(side));
+        let file = TempFile::new("thick.stl", ascii(&vertices, &triangles));
+        let wall = StlWall::load(&stl(&file, Inside::Solid), "wall[0].stl", l0, layers).unwrap();
+        assert_eq!(wall.layers().len(), 20 * 20 * 20 - 16 * 16 * 16, "the layers' lattice points");
+        let clearance = 0.25 * l0;
+        let core = Point::repeat(0.5 * side);
+        assert_eq!(wall.distance.at(&core), Distance::Far { inside: true });
+        assert!(wall.behind(&core, clearance), "the core is behind the surface");
+        // Outside, within the grid (which reaches the depth plus two cells, 0.2 m, beyond the
+        // cube), farther than the near cells reach (their centres within 0.143 m of the surface).
+        let outside = Point::new(side + 0.19, 0.5 * side, 0.5 * side);
+        assert!(wall.distance.cell_of(&outside).is_some(), "{outside:?} is beyond the grid");
+        assert_eq!(wall.distance.at(&outside), Distance::Far { inside: false });
+        assert!(!wall.behind(&outside, clearance), "outside the obstacle");
+        let container = StlWall::load(&stl(&file, Inside::Fluid), "wall[0].stl", l0, layers).unwrap();
+        assert!(!container.behind(&core, clearance), "the container's core is the fluid's");
+        assert!(container.behind(&outside, clearance), "outside the container");
+    }
+
     /// A 10⁴-triangle mesh filled with 10⁵ lattice points takes seconds: an icosphere of 20480
     /// triangles whose layers at l0 = R/48 are 10⁵ particles.
     #[test]
+    #[ignore = "asserts wall-clock seconds, which depend on the machine and its load: run it alone, in release, with `--ignored`"]
     fn a_large_mesh_is_filled_in_seconds() {
         let (radius, layers) = (1.0, 4);
         let l0 = radius / 48.0;
         let (vertices, triangles) = icosphere(Point::zeros(), radius, 5);
-        let file = write("large.stl", &ascii(&vertices, &triangles));
+        let file = TempFile::new("large.stl", ascii(&vertices, &triangles));
         let started = std::time::Instant::now();
-        let wall = StlWall::load(&stl(file, Inside::Solid), "wall[0].stl", l0, layers).unwrap();
+        let wall = StlWall::load(&stl(&file, Inside::Solid), "wall[0].stl", l0, layers).unwrap();
         let total = started.elapsed().as_secs_f64();
         let built = wall.layers();
         println!("{} triangles, {} particles in {total:.2} s", triangles.len(), built.len());

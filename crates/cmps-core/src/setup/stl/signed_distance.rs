@@ -161,8 +161,8 @@ impl SignedDistance {
         let [a, b, c] = self.surface.triangle(t);
         let (low, high) = (a.inf(&b).inf(&c).add_scalar(-radius), a.sup(&b).sup(&c).add_scalar(radius));
         let range: [(usize, usize); 3] = std::array::from_fn(|k| {
-            let first = ((low[k] - self.min[k]) / self.h - 0.5).ceil().max(0.0) as usize;
-            let last = ((high[k] - self.min[k]) / self.h - 0.5).floor().min(self.counts[k] as f64 - 1.0);
+            let (first, last) = lattice_indices(low[k], high[k], self.min[k], self.h);
+            let (first, last) = (first.max(0.0) as usize, last.min(self.counts[k] as f64 - 1.0));
             (first, if last < first as f64 { first } else { last as usize + 1 })
         });
         for k in range[2].0..range[2].1 {
@@ -234,16 +234,33 @@ impl SignedDistance {
     }
 }
 
+/// The first and last indices k whose points origin + (k + ½)·step lie in [lo, hi], along one
+/// axis of a lattice whose points sit half a step from its corner `origin` (the grid's cell
+/// centres, the particles' lattice): ⌈(lo − origin)/step − ½⌉ and ⌊(hi − origin)/step − ½⌋, as
+/// floats (the first above the last when none does).
+pub fn lattice_indices(lo: f64, hi: f64, origin: f64, step: f64) -> (f64, f64) {
+    (((lo - origin) / step - 0.5).ceil(), ((hi - origin) / step - 0.5).floor())
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::surface::fixtures::*;
+    use super::super::surface::{INSIDE_WINDING, winding_number};
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
+    /// Where the grid says near, its distance against the brute force over every triangle: both
+    /// are the distance to a closest triangle by the same code, so the same bits, unless
+    /// round-off leaves the closest triangle off the cell's list (within RADIUS_SLACK) and the
+    /// grid finds one a few ulps (1.1e-16 at 0.5 m) farther.
+    const SAME_DISTANCE: f64 = 1e-15;
+    /// The capped grid's distance 1 mm inside the top face: its round-off at 1 m, with room.
+    const FACE_ROUND_OFF: f64 = 1e-12;
+
     /// Against the brute force over every triangle: the grid's distance where it says near is
-    /// the same (bit for bit: the same closest triangle, or one as close), a point within the
-    /// reach is never called far, and a far point's side is the winding number's.
+    /// the same (within SAME_DISTANCE), a point within the reach is never called far, and a far
+    /// point's side is the winding number's.
     #[test]
     fn grid_distances_and_sides_match_the_brute_force() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
@@ -258,12 +275,12 @@ mod tests {
                 let exact = surface.signed_distance(&p);
                 match grid.at(&p) {
                     Distance::Near(d) => {
-                        assert!((d - exact).abs() <= 1e-15, "{p:?}: grid {d}, brute force {exact}");
+                        assert!((d - exact).abs() <= SAME_DISTANCE, "{p:?}: grid {d}, brute force {exact}");
                         near += 1;
                     }
                     Distance::Far { inside } => {
                         assert!(exact.abs() > reach, "{p:?} is {exact} from the surface, within the reach {reach}, but called far");
-                        assert_eq!(inside, winding_number(&vertices, &triangles, &p) > 0.5, "{p:?}: far side");
+                        assert_eq!(inside, winding_number(&vertices, &triangles, &p) > INSIDE_WINDING, "{p:?}: far side");
                         far += 1;
                     }
                 }
@@ -280,7 +297,7 @@ mod tests {
         assert!(grid.cells.len() <= MAX_CELLS && grid.cells.len() > MAX_CELLS / 2, "{} cells", grid.cells.len());
         assert_eq!(grid.at(&Point::new(0.5, 0.5, 0.5)), Distance::Far { inside: true });
         match grid.at(&Point::new(0.5, 0.5, 0.999)) {
-            Distance::Near(d) => assert!((d + 0.001).abs() < 1e-12, "distance {d}"),
+            Distance::Near(d) => assert!((d + 0.001).abs() < FACE_ROUND_OFF, "distance {d}"),
             far => panic!("a point 1 mm inside the top face is {far:?}"),
         }
     }

@@ -1,6 +1,7 @@
-//! A closed triangulated surface: its checks (closed, consistently oriented, enclosing a positive
-//! volume), the exact closest point of a triangle to a point, and the side of the surface a point
-//! is on, from the angle-weighted pseudonormal of its closest feature.
+//! A closed triangulated surface: its checks (closed and manifold, consistently oriented, each
+//! connected piece enclosing a positive volume or, inside another piece, a cavity), the exact
+//! closest point of a triangle to a point, and the side of the surface a point is on, from the
+//! angle-weighted pseudonormal of its closest feature.
 //!
 //! **The sign.** For a closed, consistently oriented triangle mesh, let c be the point of the
 //! surface closest to p and N the pseudonormal of the feature c lies on: the face's normal in a
@@ -13,6 +14,14 @@
 //!
 //! **The closest point** of a triangle is found by the Voronoi region of p among the triangle's
 //! vertices, edges and face (Ericson 2005, *Real-Time Collision Detection*, §5.1.5).
+//!
+//! **Pieces.** A mesh may hold several bodies: its connected pieces, the triangles joined across
+//! their shared edges. Each encloses a positive volume (its normals point out of it), but for a
+//! cavity: a piece inside another, whose normals point into the cavity (out of the solid about
+//! it), encloses a negative one. Whether a piece lies inside the others is told by their
+//! generalised winding number at one of its vertices (the solid angles of their triangles summed
+//! over 4π: Van Oosterom & Strackee 1983, Jacobson, Kavan & Sorkine-Hornung 2013), 1 inside and
+//! 0 outside. A piece of negative volume inside no other is inverted.
 
 use std::collections::BTreeMap;
 
@@ -23,24 +32,35 @@ pub type Point = Vector3<f64>;
 /// A triangle whose area is below this fraction of its longest edge squared has zero area to
 /// round-off (three collinear vertices, or a repeated one): it is skipped.
 const DEGENERATE_AREA: f64 = 1e-12;
-/// A surface enclosing less than this fraction of its bounding box's volume encloses nothing
-/// (a flat sheet traversed on both sides).
+/// A surface (or a piece of it) enclosing less than this fraction of its bounding box's volume
+/// encloses nothing (a flat sheet traversed on both sides).
 const FLAT_VOLUME: f64 = 1e-12;
+/// The generalised winding number of closed surfaces is 1 inside and 0 outside (to round-off, off
+/// the surfaces): a point is inside above half.
+pub(super) const INSIDE_WINDING: f64 = 0.5;
 
 /// What makes a mesh no closed surface.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SurfaceError {
     /// No triangle of non-zero area.
     Empty,
-    /// `edges` edges are not shared by exactly two triangles; `example` is one of them, used by
+    /// `edges` edges are used by one triangle only; `example` is one of them. `skipped`
+    /// triangles of zero area were skipped before the check (which may have opened it).
+    Open { edges: usize, example: [Point; 2], skipped: usize },
+    /// `edges` edges are shared by more than two triangles; `example` is one of them, used by
     /// `triangles` triangles.
-    Open { edges: usize, example: [Point; 2], triangles: usize },
+    NonManifold { edges: usize, example: [Point; 2], triangles: usize },
     /// `edges` edges are traversed in the same direction by both their triangles: one of the two
     /// is flipped.
     Inconsistent { edges: usize, example: [Point; 2] },
-    /// The volume enclosed, by the divergence theorem over the triangles as oriented, is negative.
+    /// The volume enclosed, by the divergence theorem over the triangles as oriented, is negative
+    /// (every piece's, or in all, with a cavity larger than the solid about it).
     Inverted { volume: f64 },
-    /// The volume enclosed is zero to round-off.
+    /// One of `pieces` connected pieces, of `triangles` triangles, one of whose vertices is
+    /// `vertex`, encloses the negative volume `volume` and lies inside no other piece: it is no
+    /// cavity, but an inverted body.
+    InvertedPiece { volume: f64, pieces: usize, triangles: usize, vertex: Point },
+    /// The volume enclosed (by a piece, if there are several) is zero to round-off.
     Flat { volume: f64 },
 }
 
@@ -53,14 +73,25 @@ impl std::fmt::Display for SurfaceError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             SurfaceError::Empty => write!(f, "holds no triangle of non-zero area"),
-            SurfaceError::Open { edges, example: [a, b], triangles } => write!(
+            SurfaceError::Open { edges, example: [a, b], skipped } => write!(
                 f,
-                "the surface is not closed: {edges} edge{} not shared by exactly two triangles, e.g. the edge {}–{} m, which {triangles} triangle{} use{}",
+                "the surface is not closed: {edges} edge{} not shared by exactly two triangles, e.g. the edge {}–{} m, which only one triangle uses{}",
                 if *edges == 1 { " is" } else { "s are" },
                 show(a),
                 show(b),
-                if *triangles == 1 { "" } else { "s" },
-                if *triangles == 1 { "s" } else { "" },
+                match skipped {
+                    0 => String::new(),
+                    1 => " (1 zero-area triangle was skipped)".to_string(),
+                    n => format!(" ({n} zero-area triangles were skipped)"),
+                },
+            ),
+            SurfaceError::NonManifold { edges, example: [a, b], triangles } => write!(
+                f,
+                "the surface is not manifold: {edges} edge{} shared by more than two triangles, e.g. the edge {}–{} m, which {triangles} triangles use; \
+                 every edge of a closed surface is shared by exactly two (a triangle written twice, or two bodies meeting along an edge)",
+                if *edges == 1 { " is" } else { "s are" },
+                show(a),
+                show(b),
             ),
             SurfaceError::Inconsistent { edges, example: [a, b] } => write!(
                 f,
@@ -74,6 +105,12 @@ impl std::fmt::Display for SurfaceError {
             SurfaceError::Inverted { volume } => write!(
                 f,
                 "the surface is inverted: its signed volume is {volume:.4e} m³, so its normals point inwards; flip it (reverse the vertex order of every triangle)"
+            ),
+            SurfaceError::InvertedPiece { volume, pieces, triangles, vertex } => write!(
+                f,
+                "the surface is inverted in part: one of its {pieces} connected pieces, the {triangles} triangles joined to the vertex {} m, encloses the signed volume \
+                 {volume:.4e} m³ and lies inside no other piece (it is no cavity), so its normals point inwards; flip that piece (reverse the vertex order of its triangles)",
+                show(vertex),
             ),
             SurfaceError::Flat { volume } => write!(f, "the surface encloses no volume ({volume:.4e} m³)"),
         }
@@ -153,6 +190,7 @@ impl Surface {
     /// Checks the mesh and builds its pseudonormals. Triangles of zero area are skipped first.
     pub fn new(vertices: Vec<Point>, triangles: &[[usize; 3]]) -> Result<Self, SurfaceError> {
         let corners = |t: &[usize; 3]| t.map(|v| vertices[v]);
+        let given = triangles.len();
         let triangles: Vec<[usize; 3]> = triangles
             .iter()
             .copied()
@@ -162,6 +200,7 @@ impl Surface {
                 (b - a).cross(&(c - a)).norm() > DEGENERATE_AREA * longest
             })
             .collect();
+        let skipped = given - triangles.len();
         if triangles.is_empty() {
             return Err(SurfaceError::Empty);
         }
@@ -173,9 +212,13 @@ impl Surface {
             }
         }
         let segment = |(low, high): (usize, usize)| [vertices[low], vertices[high]];
-        let open: Vec<_> = edges.iter().filter(|(_, uses)| uses.len() != 2).collect();
-        if let Some(&(&key, uses)) = open.first() {
-            return Err(SurfaceError::Open { edges: open.len(), example: segment(key), triangles: uses.len() });
+        let open: Vec<_> = edges.iter().filter(|(_, uses)| uses.len() < 2).collect();
+        if let Some(&(&key, _)) = open.first() {
+            return Err(SurfaceError::Open { edges: open.len(), example: segment(key), skipped });
+        }
+        let shared: Vec<_> = edges.iter().filter(|(_, uses)| uses.len() > 2).collect();
+        if let Some(&(&key, uses)) = shared.first() {
+            return Err(SurfaceError::NonManifold { edges: shared.len(), example: segment(key), triangles: uses.len() });
         }
         let same_direction: Vec<_> = edges.iter().filter(|(_, uses)| uses[0].2 == uses[1].2).collect();
         if let Some(&(&key, _)) = same_direction.first() {
@@ -206,19 +249,40 @@ impl Surface {
             }
         }
         // The divergence theorem: V = Σ a·(b × c)/6 over the triangles, taken about their centroid
-        // (the bounding box's centre) to keep the round-off small.
+        // (the bounding box's centre) to keep the round-off small, piece by piece.
         let (min, max) = bounds(&vertices);
         let centre = (min + max) / 2.0;
-        let volume = triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = corners(t).map(|x| x - centre);
-                a.dot(&b.cross(&c)) / 6.0
-            })
-            .sum::<f64>();
-        let extent = max - min;
-        if volume.abs() <= FLAT_VOLUME * extent.x * extent.y * extent.z {
-            return Err(SurfaceError::Flat { volume });
+        let (piece_of, first) = pieces(triangles.len(), &edges);
+        let (mut volumes, mut sizes) = (vec![0.0; first.len()], vec![0usize; first.len()]);
+        let mut boxes = vec![(Point::repeat(f64::INFINITY), Point::repeat(f64::NEG_INFINITY)); first.len()];
+        for (t, corner) in triangles.iter().enumerate() {
+            let piece = piece_of[t];
+            let [a, b, c] = corners(corner);
+            for x in [a, b, c] {
+                boxes[piece] = (boxes[piece].0.inf(&x), boxes[piece].1.sup(&x));
+            }
+            let [a, b, c] = [a, b, c].map(|x| x - centre);
+            volumes[piece] += a.dot(&b.cross(&c)) / 6.0;
+            sizes[piece] += 1;
+        }
+        let volume: f64 = volumes.iter().sum();
+        for (&piece_volume, (low, high)) in volumes.iter().zip(&boxes) {
+            let extent = high - low;
+            // Negated, so that a volume that is not a number is flat too.
+            if !(piece_volume.abs() > FLAT_VOLUME * extent.x * extent.y * extent.z) {
+                return Err(SurfaceError::Flat { volume: piece_volume });
+            }
+        }
+        if volumes.iter().all(|&v| v < 0.0) {
+            return Err(SurfaceError::Inverted { volume });
+        }
+        // A piece of negative volume must be a cavity: inside the others.
+        for (piece, &piece_volume) in volumes.iter().enumerate().filter(|(_, v)| **v < 0.0) {
+            let vertex = vertices[triangles[first[piece]][0]];
+            let others = triangles.iter().zip(&piece_of).filter(|&(_, &p)| p != piece).map(|(t, _)| t);
+            if winding_number(&vertices, others, &vertex) < INSIDE_WINDING {
+                return Err(SurfaceError::InvertedPiece { volume: piece_volume, pieces: first.len(), triangles: sizes[piece], vertex });
+            }
         }
         if volume < 0.0 {
             return Err(SurfaceError::Inverted { volume });
@@ -287,8 +351,54 @@ fn bounds<'a>(points: impl IntoIterator<Item = &'a Point>) -> (Point, Point) {
     points.into_iter().fold((Point::repeat(f64::INFINITY), Point::repeat(f64::NEG_INFINITY)), |(min, max), p| (min.inf(p), max.sup(p)))
 }
 
-/// Test meshes and the brute-force oracle of the side of a point, shared with the other tests of
-/// the STL walls.
+/// The connected pieces of a mesh whose every edge is shared by two triangles, the triangles
+/// joined across their edges (union-find with path halving): each triangle's piece, and each
+/// piece's first triangle, the pieces numbered in the order of those.
+fn pieces(count: usize, edges: &Edges) -> (Vec<usize>, Vec<usize>) {
+    fn root(parent: &mut [usize], mut t: usize) -> usize {
+        while parent[t] != t {
+            parent[t] = parent[parent[t]];
+            t = parent[t];
+        }
+        t
+    }
+    let mut parent: Vec<usize> = (0..count).collect();
+    for uses in edges.values() {
+        let (a, b) = (root(&mut parent, uses[0].0), root(&mut parent, uses[1].0));
+        parent[a.max(b)] = a.min(b);
+    }
+    let mut piece_of_root = vec![usize::MAX; count];
+    let (mut piece_of, mut first) = (Vec::with_capacity(count), Vec::new());
+    for t in 0..count {
+        let r = root(&mut parent, t);
+        if piece_of_root[r] == usize::MAX {
+            piece_of_root[r] = first.len();
+            first.push(t);
+        }
+        piece_of.push(piece_of_root[r]);
+    }
+    (piece_of, first)
+}
+
+/// The generalised winding number about p of the triangles of closed surfaces: their solid
+/// angles (Van Oosterom & Strackee 1983) summed over 4π, 1 inside and 0 outside (Jacobson,
+/// Kavan & Sorkine-Hornung 2013, "Robust inside-outside segmentation using generalized winding
+/// numbers", ACM TOG 32(4)).
+pub fn winding_number<'a>(vertices: &[Point], triangles: impl IntoIterator<Item = &'a [usize; 3]>, p: &Point) -> f64 {
+    triangles
+        .into_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| vertices[v] - p);
+            let (la, lb, lc) = (a.norm(), b.norm(), c.norm());
+            let numerator = a.dot(&b.cross(&c));
+            let denominator = la * lb * lc + a.dot(&b) * lc + b.dot(&c) * la + c.dot(&a) * lb;
+            2.0 * numerator.atan2(denominator)
+        })
+        .sum::<f64>()
+        / (4.0 * std::f64::consts::PI)
+}
+
+/// Test meshes, shared with the other tests of the STL walls.
 #[cfg(test)]
 pub(crate) mod fixtures {
     use super::*;
@@ -355,22 +465,6 @@ pub(crate) mod fixtures {
         }
         (unit.iter().map(|u| centre + u * radius).collect(), triangles)
     }
-
-    /// The generalised winding number of a closed mesh about p: the solid angles of its
-    /// triangles summed over 4π (Van Oosterom & Strackee 1983), 1 inside and 0 outside.
-    pub fn winding_number(vertices: &[Point], triangles: &[[usize; 3]], p: &Point) -> f64 {
-        triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|v| vertices[v] - p);
-                let (la, lb, lc) = (a.norm(), b.norm(), c.norm());
-                let numerator = a.dot(&b.cross(&c));
-                let denominator = la * lb * lc + a.dot(&b) * lc + b.dot(&c) * la + c.dot(&a) * lb;
-                2.0 * numerator.atan2(denominator)
-            })
-            .sum::<f64>()
-            / (4.0 * std::f64::consts::PI)
-    }
 }
 
 #[cfg(test)]
@@ -379,6 +473,25 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// Round-off allowed on a distance or a volume of order 1 computed two ways, or summed over
+    /// a few triangles: ulps of 2.2e-16, with ample room.
+    const ROUND_OFF: f64 = 1e-12;
+    /// Round-off allowed on the cube's values (0.03 to 0.5, a few operations each): a few ulps
+    /// of 0.5 (1.1e-16).
+    const CUBE_ROUND_OFF: f64 = 1e-15;
+
+    /// The meshes, each with its triangles reversed when paired with true, as one mesh (their
+    /// vertices not shared).
+    fn joined(meshes: &[((Vec<Point>, Vec<[usize; 3]>), bool)]) -> (Vec<Point>, Vec<[usize; 3]>) {
+        let (mut vertices, mut triangles): (Vec<Point>, Vec<[usize; 3]>) = (Vec::new(), Vec::new());
+        for ((v, t), flip) in meshes {
+            let offset = vertices.len();
+            triangles.extend(t.iter().map(|&[a, b, c]| if *flip { [a + offset, c + offset, b + offset] } else { [a + offset, b + offset, c + offset] }));
+            vertices.extend_from_slice(v);
+        }
+        (vertices, triangles)
+    }
 
     /// The closest point against a brute force over a fine barycentric grid of the triangle: it
     /// is no farther than any grid point, and within the grid's spacing of the nearest.
@@ -401,7 +514,7 @@ mod tests {
             }
             let spacing = ((b - a).norm() + (c - a).norm()) / steps as f64;
             let distance = found.distance_squared.sqrt();
-            assert!(distance <= nearest + 1e-12, "closest point {distance} is farther than a sample ({nearest})");
+            assert!(distance <= nearest + ROUND_OFF, "closest point {distance} is farther than a sample ({nearest})");
             assert!(distance >= nearest - spacing, "closest point {distance} is nearer than the samples allow ({nearest}, spacing {spacing})");
         }
         assert_eq!(features.len(), 7, "every vertex, edge and the face were hit: {features:?}");
@@ -425,7 +538,7 @@ mod tests {
                 }
             }
             for p in &points {
-                let inside = winding_number(&vertices, &triangles, p) > 0.5;
+                let inside = winding_number(&vertices, &triangles, p) > INSIDE_WINDING;
                 let d = surface.signed_distance(p);
                 assert_eq!(d < 0.0, inside, "{p:?}: signed distance {d} but winding number {}", winding_number(&vertices, &triangles, p));
             }
@@ -436,28 +549,42 @@ mod tests {
     fn a_cube_encloses_its_volume_and_its_distances_are_the_faces() {
         let (vertices, triangles) = cuboid(Point::new(0.0, 0.0, 0.0), Point::new(0.2, 0.3, 0.5));
         let surface = Surface::new(vertices, &triangles).unwrap();
-        assert!((surface.volume() - 0.03).abs() < 1e-15, "volume {}", surface.volume());
-        assert!((surface.signed_distance(&Point::new(0.1, 0.1, 0.1)) + 0.1).abs() < 1e-15);
-        assert!((surface.signed_distance(&Point::new(0.5, 0.1, 0.1)) - 0.3).abs() < 1e-15);
+        assert!((surface.volume() - 0.03).abs() < CUBE_ROUND_OFF, "volume {}", surface.volume());
+        assert!((surface.signed_distance(&Point::new(0.1, 0.1, 0.1)) + 0.1).abs() < CUBE_ROUND_OFF);
+        assert!((surface.signed_distance(&Point::new(0.5, 0.1, 0.1)) - 0.3).abs() < CUBE_ROUND_OFF);
         // Off a corner: the distance to the vertex.
-        assert!((surface.signed_distance(&Point::new(-0.3, -0.4, 0.5)) - 0.5).abs() < 1e-15);
+        assert!((surface.signed_distance(&Point::new(-0.3, -0.4, 0.5)) - 0.5).abs() < CUBE_ROUND_OFF);
     }
 
     #[test]
-    fn open_inconsistent_inverted_and_empty_meshes_are_refused() {
+    fn open_non_manifold_inconsistent_inverted_and_empty_meshes_are_refused() {
         let (vertices, triangles) = cuboid(Point::new(0.0, 0.0, 0.0), Point::new(1.0, 1.0, 1.0));
         // One triangle missing: its three edges are used once.
         match Surface::new(vertices.clone(), &triangles[1..]) {
-            Err(SurfaceError::Open { edges: 3, triangles: 1, example }) => {
+            Err(SurfaceError::Open { edges: 3, skipped: 0, example }) => {
                 let corners = triangles[0].map(|v| vertices[v]);
                 assert!(example.iter().all(|p| corners.contains(p)), "{example:?} is not an edge of the missing triangle");
+            }
+            other => panic!("expected an open surface, got {other:?}"),
+        }
+        // The same with a zero-area triangle skipped: the message says so.
+        let mut open_with_sliver = triangles[1..].to_vec();
+        open_with_sliver.push([0, 0, 1]);
+        match Surface::new(vertices.clone(), &open_with_sliver) {
+            Err(e @ SurfaceError::Open { edges: 3, skipped: 1, .. }) => {
+                assert!(e.to_string().ends_with("which only one triangle uses (1 zero-area triangle was skipped)"), "{e}");
             }
             other => panic!("expected an open surface, got {other:?}"),
         }
         // One triangle too many (a duplicate): its three edges are used three times.
         let mut doubled = triangles.clone();
         doubled.push(triangles[0]);
-        assert!(matches!(Surface::new(vertices.clone(), &doubled), Err(SurfaceError::Open { edges: 3, triangles: 3, .. })));
+        match Surface::new(vertices.clone(), &doubled) {
+            Err(e @ SurfaceError::NonManifold { edges: 3, triangles: 3, .. }) => {
+                assert!(e.to_string().starts_with("the surface is not manifold: 3 edges are shared by more than two triangles, e.g. the edge ("), "{e}");
+            }
+            other => panic!("expected a non-manifold surface, got {other:?}"),
+        }
         // One triangle flipped: its three edges run the same way as their neighbours'.
         let mut flipped = triangles.clone();
         flipped[0].swap(1, 2);
@@ -465,7 +592,7 @@ mod tests {
         // Every triangle flipped: closed and consistent, but inside out.
         let inverted: Vec<[usize; 3]> = triangles.iter().map(|&[a, b, c]| [a, c, b]).collect();
         match Surface::new(vertices.clone(), &inverted) {
-            Err(SurfaceError::Inverted { volume }) => assert!((volume + 1.0).abs() < 1e-12, "volume {volume}"),
+            Err(SurfaceError::Inverted { volume }) => assert!((volume + 1.0).abs() < ROUND_OFF, "volume {volume}"),
             other => panic!("expected an inverted surface, got {other:?}"),
         }
         assert_eq!(Surface::new(vertices.clone(), &[]).unwrap_err(), SurfaceError::Empty);
@@ -478,5 +605,51 @@ mod tests {
         assert!(message.starts_with("the surface is not closed: 3 edges are not shared by exactly two triangles, e.g. the edge ("), "{message}");
         let message = Surface::new(vertices, &inverted).unwrap_err().to_string();
         assert!(message.contains("normals point inwards; flip it"), "{message}");
+    }
+
+    /// A sheet traversed on both sides (a triangle twice, once each way round) is closed and
+    /// consistently oriented, but encloses no volume.
+    #[test]
+    fn a_flat_mesh_is_refused() {
+        let vertices = vec![Point::new(0.0, 0.0, 0.0), Point::new(1.0, 0.0, 0.2), Point::new(0.0, 1.0, 0.5)];
+        match Surface::new(vertices, &[[0, 1, 2], [0, 2, 1]]) {
+            Err(e @ SurfaceError::Flat { .. }) => assert!(e.to_string().starts_with("the surface encloses no volume"), "{e}"),
+            other => panic!("expected a flat surface, got {other:?}"),
+        }
+    }
+
+    /// Two cubes apart are two pieces: with one flipped the mesh is refused (that piece lies
+    /// inside no other), with both flipped it is the inverted surface; a smaller cube flipped
+    /// inside the first is a cavity, accepted, whose inside is outside the solid.
+    #[test]
+    fn a_flipped_piece_is_refused_unless_it_is_a_cavity() {
+        let cube = |min: f64, max: f64| cuboid(Point::repeat(min), Point::repeat(max));
+        let apart = |flip_second: bool| joined(&[(cube(0.0, 1.0), false), (cube(2.0, 3.0), flip_second)]);
+        let (vertices, triangles) = apart(false);
+        let volume = Surface::new(vertices, &triangles).unwrap().volume();
+        assert!((volume - 2.0).abs() < ROUND_OFF, "volume {volume}");
+        let (vertices, triangles) = apart(true);
+        match Surface::new(vertices.clone(), &triangles) {
+            Err(SurfaceError::InvertedPiece { volume, pieces: 2, triangles: 12, vertex }) => {
+                assert!((volume + 1.0).abs() < ROUND_OFF, "volume {volume}");
+                assert!(vertex.iter().all(|x| (2.0..=3.0).contains(x)), "{vertex:?} is no vertex of the flipped cube");
+            }
+            other => panic!("expected an inverted piece, got {other:?}"),
+        }
+        let message = Surface::new(vertices, &triangles).unwrap_err().to_string();
+        assert!(message.starts_with("the surface is inverted in part: one of its 2 connected pieces, the 12 triangles joined to the vertex ("), "{message}");
+        let (vertices, triangles) = joined(&[(cube(0.0, 1.0), true), (cube(2.0, 3.0), true)]);
+        match Surface::new(vertices, &triangles) {
+            Err(SurfaceError::Inverted { volume }) => assert!((volume + 2.0).abs() < ROUND_OFF, "volume {volume}"),
+            other => panic!("expected an inverted surface, got {other:?}"),
+        }
+        let (vertices, triangles) = joined(&[(cube(0.0, 1.0), false), (cube(0.25, 0.75), true)]);
+        let surface = Surface::new(vertices, &triangles).unwrap();
+        assert!((surface.volume() - 0.875).abs() < ROUND_OFF, "volume {}", surface.volume());
+        // The cavity's centre is outside the solid, a quarter from the cavity's walls.
+        let d = surface.signed_distance(&Point::repeat(0.5));
+        assert!((d - 0.25).abs() < ROUND_OFF, "distance {d} at the cavity's centre");
+        let d = surface.signed_distance(&Point::repeat(0.1));
+        assert!((d + 0.1).abs() < ROUND_OFF, "distance {d} in the solid");
     }
 }
