@@ -11,10 +11,11 @@ use cmps_core::setup::stl::StlWall;
 /// Relative L2 error allowed in the time-averaged pressure of inner particles. MPS pressure
 /// carries a particle-scale noise of a few percent of ρ g h; averaged over the last part of the
 /// run the systematic error (the surface sits half a spacing off, walls are a one-sided stencil)
-/// is what remains, and that is a few percent at 40 particles of depth.
+/// is what remains: a few percent at the 2D tanks' 40 particles of depth (CMPS with normal
+/// repulsion 3.7 %, the largest measured below), 2.5 % in the 3D box case, 12 deep.
 const PRESSURE_TOLERANCE: f64 = 0.05;
-/// The STL sphere's pressure tolerance. Its case is 12 particles deep (0.3 m at l0 = 0.025 m),
-/// not 40, and its inner particles are all next to the sphere: measured 4.5 % over 68 inner
+/// The STL sphere's pressure tolerance. Its case is 12 particles deep (0.3 m at l0 = 0.025 m)
+/// like the box case, and its inner particles are all next to the sphere: measured 4.5 % over 68 inner
 /// particles (see its test), a margin of a third.
 const STL_PRESSURE_TOLERANCE: f64 = 0.06;
 /// Inner particles: at least this many spacings from the walls and the surface.
