@@ -4,16 +4,17 @@
 //! cell and the 3^D cells around it. Particles are sorted into cells by a stable counting sort
 //! (no per-cell `Vec`), with a copy of their positions in that order, so the cells around a
 //! particle are scanned as 3^(D−1) contiguous runs of memory (the three cells along x are
-//! adjacent in the sort). The lists are built in two parallel passes (count, then fill), each
-//! particle's list by one task in a fixed order, so the result does not depend on the number
-//! of threads. All storage is kept between rebuilds.
+//! adjacent in the sort). The lists are built in one parallel pass over blocks of consecutive
+//! particles, each block by one task in a fixed order into its own storage, so the result does
+//! not depend on the number of threads. All storage is kept between rebuilds.
 
 use rayon::prelude::*;
 
 use crate::model::particles::Vector;
 use crate::model::space::Space;
 
-/// Particles per rayon task in the list passes: a few thousand candidate checks per task.
+/// Particles per block of the neighbour lists, each built by one rayon task: a few thousand
+/// candidate checks per task.
 const PARTICLES_PER_TASK: usize = 128;
 
 /// Particles binned into cells: `order[cell_start[c]..cell_start[c + 1]]` are the particles of
@@ -196,29 +197,23 @@ impl<const D: usize> CellGrid<D> {
     }
 }
 
-/// Neighbour lists in compressed sparse row form: the neighbours of `i` are
-/// `neighbours(i)`, each with its distance, ordered by cell then index.
+/// Neighbour lists, built in one pass: the particles are split into blocks of
+/// [`PARTICLES_PER_TASK`] consecutive indices, and each block's lists are written by one task into
+/// the block's own compressed-row storage. Each particle's list is ordered by cell then index and
+/// the blocks are fixed by the indices alone, so the lists do not depend on the number of
+/// threads; each block's storage is kept between rebuilds.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
-    offsets: Vec<usize>,
-    indices: Vec<usize>,
+    blocks: Vec<Block>,
+    len: usize,
     cutoff: f64,
 }
 
-/// Calls `fill(i, segment)` for every i in `first..first + count`, in parallel, where segment i
-/// is `data[offsets[i] − offsets[first]..offsets[i + 1] − offsets[first]]`. The range is halved
-/// recursively (no allocation), so each segment is written by one call whatever the threads.
-fn fill_segments<T: Send, F: Fn(usize, &mut [T]) + Sync>(first: usize, count: usize, offsets: &[usize], data: &mut [T], fill: &F) {
-    if count <= PARTICLES_PER_TASK {
-        let base = offsets[first];
-        for i in first..first + count {
-            fill(i, &mut data[offsets[i] - base..offsets[i + 1] - base]);
-        }
-        return;
-    }
-    let half = count / 2;
-    let (left, right) = data.split_at_mut(offsets[first + half] - offsets[first]);
-    rayon::join(|| fill_segments(first, half, offsets, left, fill), || fill_segments(first + half, count - half, offsets, right, fill));
+/// The lists of one block: those of its k-th particle are `indices[offsets[k]..offsets[k + 1]]`.
+#[derive(Clone, Debug, Default)]
+struct Block {
+    offsets: Vec<usize>,
+    indices: Vec<usize>,
 }
 
 impl NeighbourList {
@@ -246,51 +241,43 @@ impl NeighbourList {
         let cutoff2 = cutoff * cutoff;
         let n = positions.len();
         debug_assert_eq!(grid.order.len(), n, "the grid is of these positions");
-        let close = |i: usize, j: usize, x_j: &Vector<D>| j != i && space.displacement(&positions[i], x_j).norm_squared() < cutoff2;
-        self.offsets.clear();
-        self.offsets.par_extend((0..n).into_par_iter().with_min_len(PARTICLES_PER_TASK).map(|i| {
-            let mut count = 0;
-            grid.for_each_near_sorted(&positions[i], |k, x_j| count += close(i, grid.order[k], x_j) as usize);
-            count
-        }));
-        self.offsets.push(0);
-        let mut total = 0;
-        for c in self.offsets.iter_mut() {
-            let count = *c;
-            *c = total;
-            total += count;
-        }
-        self.indices.clear();
-        self.indices.resize(total, 0);
-        fill_segments(0, n, &self.offsets, &mut self.indices, &|i, slot: &mut [usize]| {
-            let mut k = 0;
-            grid.for_each_near_sorted(&positions[i], |s, x_j| {
-                let j = grid.order[s];
-                if close(i, j, x_j) {
-                    slot[k] = j;
-                    k += 1;
-                }
-            });
+        self.len = n;
+        self.blocks.resize_with(n.div_ceil(PARTICLES_PER_TASK), Block::default);
+        self.blocks.par_iter_mut().enumerate().for_each(|(b, block)| {
+            block.offsets.clear();
+            block.indices.clear();
+            block.offsets.push(0);
+            for i in b * PARTICLES_PER_TASK..((b + 1) * PARTICLES_PER_TASK).min(n) {
+                grid.for_each_near_sorted(&positions[i], |k, x_j| {
+                    let j = grid.order[k];
+                    if j != i && space.displacement(&positions[i], x_j).norm_squared() < cutoff2 {
+                        block.indices.push(j);
+                    }
+                });
+                block.offsets.push(block.indices.len());
+            }
         });
     }
 
     /// The neighbours of particle `i`.
     #[inline]
     pub fn of(&self, i: usize) -> &[usize] {
-        &self.indices[self.offsets[i]..self.offsets[i + 1]]
+        let block = &self.blocks[i / PARTICLES_PER_TASK];
+        let k = i % PARTICLES_PER_TASK;
+        &block.indices[block.offsets[k]..block.offsets[k + 1]]
     }
 
     pub fn len(&self) -> usize {
-        self.offsets.len().saturating_sub(1)
+        self.len
     }
 
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.len == 0
     }
 
     /// Total number of (directed) pairs.
     pub fn pair_count(&self) -> usize {
-        self.indices.len()
+        self.blocks.iter().map(|block| block.indices.len()).sum()
     }
 
     pub fn cutoff(&self) -> f64 {
