@@ -114,22 +114,71 @@ fn lattice_offsets<const D: usize>(l0: f64, r_e: f64) -> impl Iterator<Item = f6
 mod tests {
     use super::*;
 
-    /// Both kernels are exact for φ = |x|² (∇²φ = 2d) on the lattice, and HL as printed (1/n0)
-    /// is not: the factor the normalisation corrects, printed.
-    #[test]
-    fn laplacians_are_exact_for_a_quadratic_field_on_the_lattice() {
+    /// Round-off of a lattice sum of a few hundred terms of order one.
+    const LATTICE_SUM: f64 = 1e-11;
+
+    /// The offset vectors of the lattice sites within r_e around one site (itself excluded).
+    fn offsets<const D: usize>(l0: f64, r_e: f64) -> Vec<[f64; D]> {
+        let reach = (r_e / l0).ceil() as i64;
+        let side = (2 * reach + 1) as usize;
+        (0..side.pow(D as u32))
+            .map(|cell| {
+                let mut rest = cell;
+                std::array::from_fn(|_| {
+                    let offset = (rest % side) as i64 - reach;
+                    rest /= side;
+                    offset as f64 * l0
+                })
+            })
+            .filter(|r: &[f64; D]| {
+                let r2: f64 = r.iter().map(|x| x * x).sum();
+                r2 > 0.0 && r2 < r_e * r_e
+            })
+            .collect()
+    }
+
+    /// ⟨∇²φ⟩ at a lattice site of φ = Σ_k (k + 1) x_k² + x_0 x_1, whose Laplacian is
+    /// Σ_k 2(k + 1): 6 in 2D, 12 in 3D.
+    fn laplacian_of_quadratic<const D: usize>(a: &LaplacianWeight, l0: f64) -> f64 {
+        let phi = |r: &[f64; D]| (0..D).map(|k| (k + 1) as f64 * r[k] * r[k]).sum::<f64>() + r[0] * r[1];
+        offsets::<D>(l0, a.r_e).iter().map(|r| a.of(r.iter().map(|x| x * x).sum::<f64>().sqrt()) * phi(r)).sum()
+    }
+
+    /// Both kernels, in 2D and in 3D (where HL's profile is (5 − d) r_e/r³ with another
+    /// constant, which the lattice normalisation absorbs), are exact on the lattice for any
+    /// quadratic field, not only |x|² that fixes their scale: the lattice's symmetry gives the
+    /// same second moment along every axis and none across. HL as printed (1/n0) is not exact:
+    /// the factor the normalisation corrects, printed.
+    fn laplacians_are_exact_for_quadratic_fields<const D: usize>() {
         let l0 = 0.1;
-        let reference = LatticeReference::on_lattice::<2>(l0, 3.1 * l0);
-        for kernel in [LaplacianKernel::Standard, LaplacianKernel::HigherOrder] {
-            let a = LaplacianWeight::on_lattice::<2>(kernel, l0, &reference);
-            let laplacian: f64 = lattice_offsets::<2>(l0, reference.r_e).map(|r2| a.of(r2.sqrt()) * r2).sum();
-            assert!((laplacian - 4.0).abs() < 1e-12, "{kernel:?}: {laplacian}");
+        let expected: f64 = (0..D).map(|k| 2.0 * (k + 1) as f64).sum();
+        for radius in [2.1, 3.1] {
+            let reference = LatticeReference::on_lattice::<D>(l0, radius * l0);
+            for kernel in [LaplacianKernel::Standard, LaplacianKernel::HigherOrder] {
+                let a = LaplacianWeight::on_lattice::<D>(kernel, l0, &reference);
+                let laplacian = laplacian_of_quadratic::<D>(&a, l0);
+                assert!((laplacian - expected).abs() < LATTICE_SUM * expected, "{D}D, r_e = {radius} l0, {kernel:?}: {laplacian}, expected {expected}");
+            }
+            let printed: f64 = offsets::<D>(l0, reference.r_e)
+                .iter()
+                .map(|r| {
+                    let r2: f64 = r.iter().map(|x| x * x).sum();
+                    (5.0 - D as f64) * reference.r_e / (reference.n0 * r2.powf(1.5)) * r2
+                })
+                .sum();
+            println!("{D}D, HL with the printed 1/n0 at r_e = {radius} l0: ∇²|x|² = {printed:.3} instead of {}", 2 * D);
+            assert!((printed - 2.0 * D as f64).abs() > 0.1 * D as f64, "the printed normalisation differs: {printed}");
         }
-        let printed: f64 = lattice_offsets::<2>(l0, reference.r_e)
-            .map(|r2| if r2 > 0.0 && r2 < reference.r_e.powi(2) { 3.0 * reference.r_e / (reference.n0 * r2.powf(1.5)) * r2 } else { 0.0 })
-            .sum();
-        println!("HL with the printed 1/n0 at r_e = 3.1 l0: ∇²|x|² = {printed:.3} instead of 4");
-        assert!((printed - 4.0).abs() > 0.5, "the printed normalisation differs: {printed}");
+    }
+
+    #[test]
+    fn laplacians_are_exact_for_quadratic_fields_on_the_lattice_in_2d() {
+        laplacians_are_exact_for_quadratic_fields::<2>();
+    }
+
+    #[test]
+    fn laplacians_are_exact_for_quadratic_fields_on_the_lattice_in_3d() {
+        laplacians_are_exact_for_quadratic_fields::<3>();
     }
 
     /// Exact sums by hand: 2D, r_e = 2.1 l0 reaches the 4 axis neighbours at l0 (w = 1.1), the 4

@@ -55,8 +55,14 @@ impl PpeMatrix {
     /// The rows and values of column `c`, rows increasing.
     #[inline]
     pub fn column(&self, c: usize) -> (&[u32], &[f64]) {
-        let range = self.start[c]..self.start[c] + self.info[c].nnz as usize;
+        let range = self.column_range(c);
         (&self.row[range.clone()], &self.value[range])
+    }
+
+    /// Where column `c`'s entries are stored in `row` and `value`.
+    #[inline]
+    pub(crate) fn column_range(&self, c: usize) -> std::ops::Range<usize> {
+        self.start[c]..self.start[c] + self.info[c].nnz as usize
     }
 
     /// Sizes the storage for `slots[c]` entries in column c, reusing memory.
