@@ -32,7 +32,7 @@ STAGES = [
     ("PPE: assembly", ["PressureSolver::assemble", "PpeMatrix::fill_columns", "regularise_closed_clusters"]),
     ("PPE: CG vector kernels (faer)", ["conjugate_gradient", "faer::", "pulp::", "gemm"]),
     ("PPE: other", ["PressureSolver::solve"]),
-    ("neighbour lists", ["NeighbourList::rebuild", "fill_segments"]),
+    ("neighbour lists", ["NeighbourList::rebuild", "for_each_near_sorted"]),
     ("cell grid", [("CellGrid", "::rebuild"), ("CellGrid", "::build")]),
     ("number density", ["operators::number_density"]),
     ("viscosity", ["Laplacian as", "StrainBased as", "Viscosity<"]),
@@ -41,7 +41,11 @@ STAGES = [
     ("dummy pressure", ["extrapolate_dummy_pressure"]),
     ("collision guard", ["collision_guard"]),
     ("PPE source", ["StandardSource"]),
-    ("diagnostics", ["diagnostics::", "Simulation<_>::measure", "::measure"]),
+    # Function names only: the step's return type, Result<&diagnostics::Diagnostics, _>, is in
+    # the symbols of every frame that runs the step on the pool, and a bare "diagnostics::"
+    # claimed every sample whose stack was cut off above its stage.
+    ("diagnostics", [f"diagnostics::{f}" for f in ("mechanical_energy", "potential_energy", "fluid_sum", "momentum", "max_speed")]
+     + ["Simulation<_>::measure", "DivergenceBounds"]),
     ("output", ["output::", "hdf5", "H5"]),
     ("step (other)", ["Simulation<_>::step", "step::Simulation"]),
 ]
