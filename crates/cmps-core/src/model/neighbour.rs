@@ -1,4 +1,4 @@
-//! Neighbour search: a uniform cell grid built by counting sort, giving CSR neighbour lists.
+//! Neighbour search: a uniform cell grid built by counting sort, giving neighbour lists in blocks.
 //!
 //! Cells have a side of at least the cut-off, so all neighbours of a particle lie in its own
 //! cell and the 3^D cells around it. Particles are sorted into cells by a stable counting sort
