@@ -28,16 +28,6 @@
 //! coarse correction is non-expansive for a factor below 2; for the nested cycles the unit
 //! test measures the spectrum of BA (it must be positive for CG).
 //!
-//! # Mixed precision
-//! The cycle reads each level's matrix values from an f32 copy (`Amg::smoother_values`) and
-//! sums in f64: the smoother's products are most of the cycle's time and are bound by memory
-//! traffic, and f32 values with u32 rows take 8 bytes per entry where f64 values take 12. The
-//! preconditioner is then the cycle of the f32-rounded matrices, still symmetric (a_ij and a_ji
-//! round alike) and positive definite; CG itself, its matrix products and its residual stay in
-//! f64, so the solve meets its tolerance on the f64 system whatever the rounding. The unit
-//! test `amg_cycle_is_symmetric_positive_definite_and_beats_ic0` (in `ppe/mod.rs`) checks the
-//! cycle's symmetry and spectrum, and the solve's residual, with the rounding in place.
-//!
 //! Every loop computes each output from its inputs in a fixed order (the set-up is sequential,
 //! the cycle's loops are parallel per row), so the preconditioner gives the same bits on any
 //! number of threads. All storage is kept between solves.
@@ -107,9 +97,6 @@ pub struct Amg {
     diagonal: Vec<Jacobi>,
     /// Dense Cholesky factor (row-major lower triangle) of the coarsest level.
     coarse_factor: Vec<f64>,
-    /// Each level's matrix values rounded to f32, the finest first, in the order of its
-    /// stored entries: what the cycle's products read.
-    smoother_values: Vec<Vec<f32>>,
     work: Mutex<Vec<Work>>,
     strong: Vec<u32>,
     strong_start: Vec<usize>,
@@ -158,12 +145,6 @@ impl Amg {
         }
         self.levels.truncate(depth);
         self.diagonal.truncate(depth + 1);
-        self.smoother_values.resize_with(depth + 1, Vec::new);
-        for (l, values) in self.smoother_values.iter_mut().enumerate() {
-            let matrix = if l == 0 { a } else { &self.levels[l - 1].matrix };
-            values.clear();
-            values.par_extend(matrix.value.par_iter().with_min_len(ROWS_PER_TASK).map(|&v| v as f32));
-        }
         let coarsest = if depth == 0 { a } else { &self.levels[depth - 1].matrix };
         if coarsest.dim <= COARSEST {
             dense_cholesky(coarsest, &mut self.coarse_factor);
@@ -193,11 +174,11 @@ impl Amg {
 
     /// x_l ← B_l b_l on level `l` (work[l].b in, work[l].x out).
     fn cycle(&self, a: &PpeMatrix, l: usize, work: &mut [Work]) {
-        let matrix = Rounded { matrix: if l == 0 { a } else { &self.levels[l - 1].matrix }, values: &self.smoother_values[l] };
+        let matrix = if l == 0 { a } else { &self.levels[l - 1].matrix };
         let d = &self.diagonal[l].inverse_diagonal;
         if l == self.levels.len() {
             let Work { b, x, r } = &mut work[0];
-            if matrix.matrix.dim <= COARSEST {
+            if matrix.dim <= COARSEST {
                 x.copy_from_slice(b);
                 dense_solve(&self.coarse_factor, x);
             } else {
@@ -205,7 +186,7 @@ impl Amg {
                 // in D⁻¹A times D⁻¹.
                 x.par_iter_mut().with_min_len(ROWS_PER_TASK).zip(b.par_iter()).zip(d.par_iter()).for_each(|((x, b), d)| *x = OMEGA * d * b);
                 for _ in 1..2 * SWEEPS {
-                    jacobi_sweep(&matrix, d, b, x, r);
+                    jacobi_sweep(matrix, d, b, x, r);
                 }
             }
             return;
@@ -214,9 +195,9 @@ impl Amg {
         let Work { b, x, r } = this;
         x.par_iter_mut().with_min_len(ROWS_PER_TASK).zip(b.par_iter()).zip(d.par_iter()).for_each(|((x, b), d)| *x = OMEGA * d * b);
         for _ in 1..SWEEPS {
-            jacobi_sweep(&matrix, d, b, x, r);
+            jacobi_sweep(matrix, d, b, x, r);
         }
-        residual(&matrix, b, x, r);
+        residual(matrix, b, x, r);
         let below = &self.levels[l];
         let coarse = &mut rest[0];
         coarse.b.par_iter_mut().with_min_len(ROWS_PER_TASK).enumerate().for_each(|(c, b_c)| {
@@ -227,15 +208,9 @@ impl Amg {
         let x_c = &rest[0].x;
         x.par_iter_mut().with_min_len(ROWS_PER_TASK).zip(below.aggregate.par_iter()).for_each(|(x, &c)| *x += OVER_CORRECTION * x_c[c as usize]);
         for _ in 0..SWEEPS {
-            jacobi_sweep(&matrix, d, b, x, r);
+            jacobi_sweep(matrix, d, b, x, r);
         }
     }
-}
-
-/// A level's matrix with the f32 values the cycle reads.
-struct Rounded<'a> {
-    matrix: &'a PpeMatrix,
-    values: &'a [f32],
 }
 
 impl Level {
@@ -363,20 +338,20 @@ fn aggregate(a: &PpeMatrix, inverse_diagonal: &[f64], strong_start: &mut Vec<usi
     count as usize
 }
 
-/// r = b − A x with A's f32 values, summed in f64, rows in parallel.
-fn residual(a: &Rounded, b: &[f64], x: &[f64], r: &mut [f64]) {
+/// r = b − A x, rows in parallel.
+fn residual(a: &PpeMatrix, b: &[f64], x: &[f64], r: &mut [f64]) {
     r.par_iter_mut().with_min_len(ROWS_PER_TASK).enumerate().for_each(|(i, r_i)| {
-        let range = a.matrix.column_range(i);
+        let (rows, values) = a.column(i);
         let mut ax = 0.0;
-        for (&j, &a_ij) in a.matrix.row[range.clone()].iter().zip(&a.values[range]) {
-            ax += f64::from(a_ij) * x[j as usize];
+        for (&j, &a_ij) in rows.iter().zip(values) {
+            ax += a_ij * x[j as usize];
         }
         *r_i = b[i] - ax;
     });
 }
 
 /// x ← x + ω D⁻¹ (b − A x), with r as scratch.
-fn jacobi_sweep(a: &Rounded, d: &[f64], b: &[f64], x: &mut [f64], r: &mut [f64]) {
+fn jacobi_sweep(a: &PpeMatrix, d: &[f64], b: &[f64], x: &mut [f64], r: &mut [f64]) {
     residual(a, b, x, r);
     x.par_iter_mut().with_min_len(ROWS_PER_TASK).zip(r.par_iter()).zip(d.par_iter()).for_each(|((x, r), d)| *x += OMEGA * d * r);
 }

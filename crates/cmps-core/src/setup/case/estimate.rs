@@ -12,12 +12,11 @@ const STATE_BYTES_FIXED: f64 = 18.0;
 /// acceleration, the pressure gradient and the collision guard's velocity change.
 const SCRATCH_BYTES_FIXED: f64 = 41.0;
 /// Per neighbour within the largest radius: its index in the neighbour list (usize), its entry
-/// in the assembled PPE matrix (u32 row, f64 value) and in the matrix's f32 copy, and the
-/// multigrid hierarchy's share (coarse Galerkin matrices and their f32 copies). Set from a
-/// measurement: the 2D dam break at 999 084 particles (30 neighbours each) peaked at 1 869 bytes
-/// per particle (docs/performance.md), (1 869 − 139)/30 = 57.7 per neighbour once the state and
-/// scratch above are taken off.
-const BYTES_PER_NEIGHBOUR: f64 = 58.0;
+/// in the assembled PPE matrix (u32 row, f64 value), and the multigrid hierarchy's share (the
+/// coarse Galerkin matrices). Set from a measurement: the 2D dam break at 999 084 particles (30
+/// neighbours each) peaked at 1 600 bytes per particle (docs/performance.md),
+/// (1 600 − 139)/30 = 48.7 per neighbour once the state and scratch above are taken off.
+const BYTES_PER_NEIGHBOUR: f64 = 49.0;
 /// Per cell of a grid: its start offset and the counting sort's working copy (usize each).
 const BYTES_PER_CELL: f64 = 16.0;
 /// Cell side of the wall builder's de-duplication grid, × l0 (half a spacing, over the walls'
