@@ -48,11 +48,7 @@ impl<const D: usize> Simulation<D> {
             dt = dt.min(t.diffusion_number * self.l0 * self.l0 / nu);
         }
         self.check_time_step(dt, max_speed, particle)?;
-        let remaining = t.end - self.time;
-        if remaining > 0.0 && remaining < dt * (1.0 + 1e-9) {
-            dt = remaining;
-        }
-        Ok(dt)
+        Ok(approach_end(dt, t.end - self.time))
     }
 
     fn check_time_step(&self, dt: f64, max_speed: f64, particle: usize) -> Result<()> {
@@ -250,6 +246,24 @@ impl<const D: usize> Simulation<D> {
 
 }
 
+/// Δt clipped to end the run at `time.end` without a sliver of a step: when less than two steps
+/// remain, the rest is split into two equal steps. A last step of a small fraction of Δt would
+/// be harmful, not just wasteful: the standard source asks the PPE to remove the accumulated
+/// number-density error within the step, so its pressure grows as 1/Δt² and the velocity
+/// correction as 1/Δt (a 3.9·10⁻⁵ s step after 10⁻³ s steps gave a still CMPS tank a pressure
+/// 650 times its own and 1.5 m/s of speed, in one step).
+fn approach_end(dt: f64, remaining: f64) -> f64 {
+    if remaining <= 0.0 {
+        dt
+    } else if remaining < dt * (1.0 + 1e-9) {
+        remaining
+    } else if remaining < 2.0 * dt {
+        0.5 * remaining
+    } else {
+        dt
+    }
+}
+
 /// The change of `mark` to `now`, which becomes the new mark.
 fn since(mark: &mut f64, now: f64) -> f64 {
     let change = now - *mark;
@@ -283,6 +297,27 @@ mod tests {
         let mut simulation = Simulation::<2>::new(&case).unwrap();
         let dt = simulation.step().unwrap().dt;
         (dt, diffusion * l0 * l0 / (nu + (smagorinsky_constant * l0).powi(2) * shear))
+    }
+
+    /// A run whose end falls just after a whole number of steps ends with two equal steps of
+    /// at least half of Δt, not with a sliver, and lands on the end exactly.
+    #[test]
+    fn a_run_ends_without_a_sliver_of_a_step() {
+        use super::approach_end;
+        let dt = 1.0e-3;
+        assert_eq!(approach_end(dt, 5.0e-3), dt);
+        assert_eq!(approach_end(dt, 0.4e-3), 0.4e-3);
+        let (mut time, end) = (0.0, 10.039e-3);
+        let mut steps = Vec::new();
+        while time < end * (1.0 - 1e-12) {
+            let step = approach_end(dt, end - time);
+            steps.push(step);
+            time += step;
+        }
+        assert!((time - end).abs() < ROUND_OFF * end, "ends at {time:e}, not {end:e}");
+        let shortest = steps.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(shortest >= 0.5 * dt, "a step of {shortest:e} s among {steps:?}");
+        assert_eq!(steps.len(), 11, "{steps:?}");
     }
 
     /// The diffusion limit of the first step sees ν + max ν_t of the initial state, ν_t =
