@@ -22,6 +22,9 @@ const WARM_UP_STEPS: usize = 5;
 const PRECONDITIONERS: [(&str, Preconditioner); 3] = [("jacobi", Preconditioner::Jacobi), ("ic0", Preconditioner::Ic0), ("amg", Preconditioner::Amg)];
 
 fn pressure_solve(c: &mut Criterion) {
+    // hypre runs on MPI: a one-process job here (no mpirun needed), finalised at the end.
+    #[cfg(feature = "hypre")]
+    let _universe = mpi::initialize().expect("MPI initialised once");
     for n in common::sizes() {
         let (simulation, _) = common::warmed_up::<2>(&common::dam_break(n, "mps", "amg"), WARM_UP_STEPS);
         let case = simulation.case().clone();
@@ -91,6 +94,8 @@ fn pressure_solve(c: &mut Criterion) {
                 });
             }
         }
+        #[cfg(feature = "hypre")]
+        hypre::solves(&mut group, &mut meta, &solver, &source, &p.pressure, &case, n);
         // The first version: assembly and Jacobi-CG in one, every step.
         for (start, initial) in [("cold", None), ("warm", Some(&p.pressure))] {
             let reset = |pressure: &mut Vec<f64>| match initial {
@@ -116,6 +121,68 @@ fn pressure_solve(c: &mut Criterion) {
         }
         group.finish();
         common::write_meta(&format!("pressure_{n}"), &meta);
+    }
+}
+
+/// The same system on hypre's PCG with BoomerAMG (`--features hypre`), cold and warm: each solve
+/// copies the matrix into hypre's IJ form and sets the hierarchy up, as ours factors its own.
+#[cfg(feature = "hypre")]
+mod hypre {
+    use super::*;
+    use criterion::measurement::WallTime;
+    use criterion::BenchmarkGroup;
+
+    pub fn solves(
+        group: &mut BenchmarkGroup<'_, WallTime>,
+        meta: &mut Vec<(&'static str, String)>,
+        solver: &PressureSolver,
+        source: &[f64],
+        previous: &[f64],
+        case: &cmps_core::setup::case::Case,
+        n: usize,
+    ) {
+        let world = mpi::topology::SimpleCommunicator::world();
+        let matrix = solver.matrix();
+        let particle_of = solver.particle_of();
+        let (mut row_start, mut columns, mut values) = (vec![0], Vec::new(), Vec::new());
+        for r in 0..particle_of.len() {
+            // The matrix is symmetric: column r is row r.
+            let (rows, vals) = matrix.column(r);
+            columns.extend(rows.iter().map(|&c| c as usize));
+            values.extend_from_slice(vals);
+            row_start.push(columns.len());
+        }
+        let rows = cmps_hypre::Rows { first: 0, row_start: &row_start, columns: &columns, values: &values };
+        let b: Vec<f64> = particle_of.iter().map(|&i| source[i]).collect();
+        let options = cmps_hypre::Options {
+            tolerance: case.solver.tolerance,
+            absolute_tolerance: case.solver.absolute_tolerance,
+            max_iterations: case.solver.max_iterations,
+            strong_threshold: 0.25,
+        };
+        for (start, initial) in [("cold", None), ("warm", Some(previous))] {
+            let reset = |x: &mut Vec<f64>| match initial {
+                Some(previous) => *x = particle_of.iter().map(|&i| previous[i]).collect(),
+                None => *x = vec![0.0; particle_of.len()],
+            };
+            let mut x = Vec::new();
+            reset(&mut x);
+            let started = Instant::now();
+            let report = cmps_hypre::solve(&world, &rows, &b, &mut x, &options).expect("hypre solve");
+            let seconds = started.elapsed().as_secs_f64();
+            assert!(report.converged, "hypre {start}: {report:?}");
+            meta.push((leak(format!("iterations_hypre_{start}")), report.iterations.to_string()));
+            meta.push((leak(format!("single_seconds_hypre_{start}")), format!("{seconds:e}")));
+            if !common::by_criterion(n) {
+                continue;
+            }
+            group.bench_function(BenchmarkId::new(format!("solve_{start}_hypre"), n), |bencher| {
+                bencher.iter(|| {
+                    reset(&mut x);
+                    cmps_hypre::solve(&world, &rows, black_box(&b), &mut x, &options).expect("hypre solve")
+                })
+            });
+        }
     }
 }
 

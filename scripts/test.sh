@@ -43,6 +43,30 @@ print(" ".join(sorted({t["name"] for p in json.load(sys.stdin)["packages"] for t
 cargo test --release --workspace --lib --bins --examples --benches "${others[@]/#/--test=}"
 cargo test --release --workspace --doc
 
+# The MPI tests, where Open MPI and hypre are installed: cmps-core with its `mpi` feature (this
+# compiles cmps-core once more, with rsmpi) and cmps-hypre with its `hypre` feature; each test
+# starts mpirun itself. CI sets CMPS_REQUIRE_MPI=1.
+mpi_packages="libopenmpi-dev openmpi-bin libclang-dev libhypre-dev"
+# What the two crates link against: libHYPRE.so (the -dev symlink) and libclang (rsmpi's bindgen).
+# Files, not `ldconfig -p | grep -q`: grep's early exit kills ldconfig by SIGPIPE under pipefail.
+have_library() {
+  local dir
+  for dir in /usr/lib/x86_64-linux-gnu /usr/lib/aarch64-linux-gnu /usr/lib64 /usr/lib /usr/local/lib /usr/lib/llvm-*/lib; do
+    compgen -G "$dir/$1" > /dev/null && return 0
+  done
+  return 1
+}
+if command -v mpirun > /dev/null && command -v mpicc > /dev/null && have_library 'libHYPRE.so' && have_library 'libclang*.so*'; then
+  phase "MPI: halo exchange and migration, and hypre's PCG, under mpirun -np 1 to 3"
+  cargo test --release -p cmps-core --features mpi --test mpi
+  cargo test --release -p cmps-hypre --features hypre
+elif [ "${CMPS_REQUIRE_MPI:-0}" = 1 ]; then
+  echo "CMPS_REQUIRE_MPI=1 but Open MPI or hypre is not installed (Debian: $mpi_packages)" >&2
+  exit 1
+else
+  phase "MPI tests skipped: no mpirun, mpicc or libHYPRE (Debian: $mpi_packages)"
+fi
+
 # After the cargo commands: maturin's environment for pyo3 makes cargo rebuild pyo3 (and the
 # bindings) once, and would again for a cargo command after it.
 phase "Python bindings"

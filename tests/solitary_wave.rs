@@ -1,5 +1,12 @@
 //! A solitary wave from Goring's piston on a flat bed (cases/solitary_flat_bed.toml): its height
 //! and celerity at two gauges against first-order theory, H0 and c = √(g(h0 + H0)).
+//!
+//! One run is one sample: six runs whose solves differ only at the solver tolerance (1e-9 to
+//! 1e-11, all converged) put H(3 m) between 0.086 and 0.100 m and the celerity at 1.876 m/s on
+//! average (−4.1 %, standard deviation 2.7 %), so four of the six fail the celerity bound; the
+//! default's pass is one draw (docs/refined_mps.md, "One run is one sample"). The bounds are what
+//! a generated wave must meet and were not widened; the scatter is the textbook scheme's
+//! particle noise, which the refined schemes of docs/refined_mps.md are to remove.
 
 use cmps_core::setup::case::Case;
 use cmps_core::scheme::any::AnySimulation;

@@ -287,7 +287,32 @@ fn inject_nan(simulation: &mut AnySimulation, particle: usize) -> Result<(), Fai
     }
 }
 
+/// The job sizes launchers give each process: Open MPI's `mpirun`, the PMI of MPICH's and Intel
+/// MPI's, and Slurm's `srun` (its step's task count).
+const MPI_SIZE_VARIABLES: [&str; 3] = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"];
+
+/// `mpirun -np N cmps run` with N > 1 would run the whole case N times into one directory: refused
+/// until runs are distributed (docs/scaling.md says what is built).
+fn refuse_several_ranks() -> Result<(), Failure> {
+    for variable in MPI_SIZE_VARIABLES {
+        if let Ok(size) = std::env::var(variable)
+            && size.trim().parse::<u64>().is_ok_and(|n| n > 1)
+        {
+            return Err(Failure::Exit {
+                code: INPUT_ERROR,
+                message: format!(
+                    "error: started as one of {size} MPI ranks ({variable}={size}); `cmps run` runs a case on one process \
+                     (threads: RAYON_NUM_THREADS), and {size} ranks would each write the whole run into the same directory. \
+                     Start it without mpirun; runs across ranks are not built yet (docs/scaling.md)"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 fn run(path: &Path, out: Option<PathBuf>, end: Option<f64>, overrides: &[String], quiet: bool, resume: bool) -> Result<(), Failure> {
+    refuse_several_ranks()?;
     let mut overrides = parse_overrides(overrides)?;
     if let Some(end) = end {
         overrides.push(("time.end".into(), format!("{end:e}")));

@@ -54,6 +54,22 @@ fn bad_input_exits_2_with_the_key_named() {
 }
 
 #[test]
+fn a_run_started_as_several_mpi_ranks_is_refused_before_it_writes() {
+    for (variable, size) in [("OMPI_COMM_WORLD_SIZE", "3"), ("PMI_SIZE", "2"), ("SLURM_STEP_NUM_TASKS", "4")] {
+        let out = temp_dir("mpi_ranks").join("out");
+        let output = coarse_dam_break(cmps!(), &out).args(["--end", "0.01", "--quiet"]).env(variable, size).output().unwrap();
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{variable}={size}: {stderr}");
+        assert!(stderr.contains(&format!("one of {size} MPI ranks")) && stderr.contains(variable), "{stderr}");
+        assert!(!out.exists(), "nothing written");
+    }
+    // One rank (mpirun -np 1) is a plain run.
+    let out = temp_dir("mpi_one_rank").join("out");
+    let status = coarse_dam_break(cmps!(), &out).args(["--end", "0.005", "--quiet"]).env("OMPI_COMM_WORLD_SIZE", "1").status().unwrap();
+    assert!(status.success());
+}
+
+#[test]
 fn check_lists_every_problem() {
     let dir = temp_dir("check");
     let base = std::fs::read_to_string(workspace().join("cases/dam_break_2d.toml")).unwrap();

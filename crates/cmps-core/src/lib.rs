@@ -38,6 +38,7 @@ pub mod analysis;
 pub mod error;
 pub mod io;
 pub mod model;
+pub mod parallel;
 pub mod scheme;
 pub mod setup;
 

@@ -73,7 +73,7 @@ impl Operator for CollisionGuard {
     fn problems(parameters: &Self::Parameters) -> Vec<(&'static str, String)> {
         let mut problems = Vec::new();
         let (distance, e) = (parameters.collision_distance, parameters.collision_restitution);
-        if !(distance >= 0.0 && distance < 1.0) {
+        if !(0.0..1.0).contains(&distance) {
             problems.push(("collision_distance", format!("must be in [0, 1) (units of the spacing), got {distance}")));
         }
         if !(0.0..=1.0).contains(&e) {

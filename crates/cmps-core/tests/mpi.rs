@@ -1,0 +1,217 @@
+//! Halo exchange and migration across MPI ranks, against the one-process brute force (feature
+//! `mpi`; `bash scripts/test.sh` runs it where `mpirun` is installed).
+//!
+//! The test starts itself under `mpirun -np 2` and `-np 3` (oversubscribed on a two-core
+//! machine); each rank then runs [`worker`]. Every rank generates the same cloud, so each can
+//! hold the whole one-process answer as its oracle while it works only on its own particles.
+#![cfg(feature = "mpi")]
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use cmps_core::model::neighbour::{CellGrid, NeighbourList, brute_force};
+use cmps_core::model::particles::{Kind, Particles, Vector};
+use cmps_core::model::space::Space;
+use cmps_core::model::weight::w;
+use cmps_core::parallel::decomposition::Decomposition;
+use cmps_core::parallel::halo::Owned;
+use cmps_core::parallel::mpi::Mpi;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Set in the ranks' environment: run the worker instead of starting mpirun.
+const WORKER: &str = "CMPS_MPI_WORKER";
+/// A job that has not finished by then is hung (it takes a few seconds).
+const JOB_TIMEOUT: Duration = Duration::from_secs(300);
+/// The imbalance (largest count over the mean, minus one) above which the worker rebalances,
+/// as a run would: a tenth.
+const REBALANCE_ABOVE: f64 = 0.1;
+
+#[test]
+fn halo_and_migration_across_two_and_three_ranks_match_one_process() {
+    if std::env::var_os(WORKER).is_some() {
+        return worker();
+    }
+    for ranks in [2, 3] {
+        let (status, _) = job("halo_and_migration_across_two_and_three_ranks_match_one_process", ranks);
+        assert!(status.success(), "the {ranks}-rank job failed: {status}");
+    }
+}
+
+/// How long the other ranks may take to be stopped after one panics: a rank waiting in a
+/// collective for ever would take the job's whole timeout.
+const ABORT_WITHIN: Duration = Duration::from_secs(60);
+
+#[test]
+fn a_panic_on_one_rank_ends_the_whole_job() {
+    if std::env::var_os(WORKER).is_some() {
+        let mpi = Mpi::initialize().expect("MPI initialised once");
+        if mpi.rank() == 1 {
+            panic!("a deliberate panic on rank 1");
+        }
+        // The other ranks wait in a collective that rank 1 never joins.
+        mpi.sum(&[1]);
+        return;
+    }
+    let (status, took) = job("a_panic_on_one_rank_ends_the_whole_job", 3);
+    assert!(!status.success(), "the job reported success");
+    assert!(took < ABORT_WITHIN, "the job took {took:?} to end after the panic");
+}
+
+/// Runs the test `name` of this binary as an MPI job of `ranks` ranks (oversubscribed on this
+/// machine's cores); returns its exit status and how long it took.
+fn job(name: &str, ranks: usize) -> (std::process::ExitStatus, Duration) {
+    let mut job = Command::new("mpirun")
+        // mpirun's own timeout ends the ranks too, where killing mpirun would leave them.
+        .args(["--oversubscribe", "--timeout", &JOB_TIMEOUT.as_secs().to_string(), "-np", &ranks.to_string()])
+        .arg(std::env::current_exe().unwrap())
+        .args(["--exact", name, "--nocapture"])
+        .env(WORKER, "1")
+        .env("RAYON_NUM_THREADS", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .spawn()
+        .expect("mpirun (Open MPI's openmpi-bin) on PATH");
+    let start = Instant::now();
+    loop {
+        if let Some(status) = job.try_wait().unwrap() {
+            return (status, start.elapsed());
+        }
+        if start.elapsed() > JOB_TIMEOUT + Duration::from_secs(30) {
+            let _ = job.kill();
+            panic!("the {ranks}-rank job of {name} hung");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// A cloud with every field set to something particle-specific.
+fn cloud<const D: usize>(n: usize, space: &Space<D>, seed: u64) -> Particles<D> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut p = Particles::<D>::default();
+    for i in 0..n {
+        let x = Vector::<D>::from_fn(|k, _| rng.random_range(space.min[k]..space.max[k]));
+        let u = Vector::<D>::from_fn(|_, _| rng.random_range(-1.0..1.0));
+        p.push(x, u, Kind::ALL[i % 3]);
+        p.pressure[i] = rng.random_range(0.0..1e4);
+        p.free_surface[i] = i % 5 == 0;
+    }
+    p
+}
+
+/// This rank's share of `all` as a file would hand it out: every `size`-th particle.
+fn dealt<const D: usize>(all: &Particles<D>, mpi: &Mpi) -> Owned<D> {
+    let mut mine = all.clone();
+    let keep: Vec<bool> = (0..all.len()).map(|i| i % mpi.size() == mpi.rank()).collect();
+    mine.retain(&keep);
+    Owned::new(mine, (0..all.len() as u64).filter(|i| keep[*i as usize]).collect())
+}
+
+/// Sends the particles that left this rank's region to their owners.
+fn migrate<const D: usize>(owned: &mut Owned<D>, decomposition: &Decomposition<D>, mpi: &Mpi) {
+    let outgoing = owned.take_leaving(decomposition, mpi.rank());
+    let incoming = mpi.exchange(&outgoing);
+    owned.receive(&incoming);
+}
+
+/// Every particle is on exactly one rank, in that rank's region, with its fields.
+fn check_ownership<const D: usize>(owned: &Owned<D>, decomposition: &Decomposition<D>, expected: &Particles<D>, mpi: &Mpi, when: &str) {
+    let mut on_this_rank = vec![0u64; expected.len()];
+    for (i, &id) in owned.id.iter().enumerate() {
+        on_this_rank[id as usize] += 1;
+        let x = owned.particles.position[i];
+        assert_eq!(decomposition.owner(&x), mpi.rank(), "{when}: particle {id} outside rank {}'s region", mpi.rank());
+        assert_eq!(x, expected.position[id as usize], "{when}: particle {id} at the wrong place");
+        assert_eq!(owned.particles.velocity[i], expected.velocity[id as usize], "{when}: particle {id}'s velocity");
+        assert_eq!(owned.particles.kind[i], expected.kind[id as usize]);
+    }
+    let copies = mpi.sum(&on_this_rank);
+    if let Some(id) = copies.iter().position(|&c| c != 1) {
+        panic!("{when}: particle {id} is on {} ranks", copies[id]);
+    }
+}
+
+/// This rank's neighbour lists (by global id) and number densities, with the halo exchanged,
+/// against the one-process brute force and sum.
+fn check_halo<const D: usize>(owned: &Owned<D>, decomposition: &Decomposition<D>, all: &Particles<D>, space: &Space<D>, radius: f64, mpi: &Mpi) {
+    let oracle = brute_force(&all.position, space, radius);
+    let grid = CellGrid::build(&all.position, space, radius);
+    let list = NeighbourList::build(&all.position, space, &grid, radius);
+    let density = |p: &Particles<D>, list: &NeighbourList, i: usize| -> f64 {
+        list.of(i).iter().map(|&j| w(space.displacement(&p.position[i], &p.position[j]).norm(), radius)).sum()
+    };
+    let incoming = mpi.exchange(&owned.halo_outgoing(decomposition, mpi.rank(), radius));
+    let local = owned.with_halo(&incoming);
+    let grid = CellGrid::build(&local.particles.position, space, radius);
+    let local_list = NeighbourList::build(&local.particles.position, space, &grid, radius);
+    for i in (0..local.id.len()).filter(|&i| local.owned[i]) {
+        let global = local.id[i] as usize;
+        let mut found: Vec<usize> = local_list.of(i).iter().map(|&j| local.id[j] as usize).collect();
+        found.sort_unstable();
+        assert_eq!(found, oracle[global], "rank {}: neighbours of particle {global}", mpi.rank());
+        assert_eq!(
+            density(&local.particles, &local_list, i).to_bits(),
+            density(all, &list, global).to_bits(),
+            "rank {}: number density of particle {global}",
+            mpi.rank()
+        );
+    }
+}
+
+fn worker() {
+    let mpi = Mpi::initialize().expect("MPI initialised once");
+
+    // 3D, two periodic axes: the halo across the periodic boundaries.
+    let space3 = Space::new(Vector::<3>::zeros(), Vector::<3>::new(0.8, 0.5, 0.4), [true, false, true]);
+    let all3 = cloud(2500, &space3, 8);
+    let mut owned3 = dealt(&all3, &mpi);
+    let decomposition3 = mpi.balance(&space3, 0.093, &owned3.particles.position).unwrap();
+    migrate(&mut owned3, &decomposition3, &mpi);
+    check_ownership(&owned3, &decomposition3, &all3, &mpi, "3D, first migration");
+    check_halo(&owned3, &decomposition3, &all3, &space3, 0.093, &mpi);
+
+    // 2D, periodic along x: particles drift along x and jitter in y for 24 rounds, migrating
+    // every round and rebalancing when the load drifts.
+    let space = Space::new(Vector::<2>::new(-0.2, 0.0), Vector::<2>::new(1.0, 0.5), [true, false]);
+    let radius = 0.062;
+    let mut expected = cloud(3000, &space, 7);
+    let mut owned = dealt(&expected, &mpi);
+    let mut decomposition = mpi.balance(&space, radius, &owned.particles.position).unwrap();
+    migrate(&mut owned, &decomposition, &mpi);
+    check_ownership(&owned, &decomposition, &expected, &mpi, "2D, first migration");
+    let mut rebalanced = 0;
+    for round in 0..24 {
+        let mut rng = ChaCha8Rng::seed_from_u64(100 + round);
+        // Faster on the left half: the counts per rank drift.
+        let shift: Vec<Vector<2>> =
+            expected.position.iter().map(|x| Vector::<2>::new(if x[0] < 0.4 { 0.04 } else { 0.01 }, rng.random_range(-0.01..0.01))).collect();
+        let move_to = |x: &mut Vector<2>, s: &Vector<2>| {
+            *x += s;
+            x[1] = x[1].clamp(0.0, 0.5);
+            assert!(space.wrap(x));
+        };
+        for (x, &id) in owned.particles.position.iter_mut().zip(&owned.id) {
+            move_to(x, &shift[id as usize]);
+        }
+        for (x, s) in expected.position.iter_mut().zip(&shift) {
+            move_to(x, s);
+        }
+        migrate(&mut owned, &decomposition, &mpi);
+        let mut counts = vec![0u64; mpi.size()];
+        counts[mpi.rank()] = owned.id.len() as u64;
+        let counts = mpi.sum(&counts);
+        if Decomposition::<2>::imbalance(&counts) > REBALANCE_ABOVE {
+            decomposition = mpi.balance(&space, radius, &owned.particles.position).unwrap();
+            migrate(&mut owned, &decomposition, &mpi);
+            rebalanced += 1;
+        }
+        check_ownership(&owned, &decomposition, &expected, &mpi, &format!("2D, round {round}"));
+        if round % 8 == 7 {
+            check_halo(&owned, &decomposition, &expected, &space, radius, &mpi);
+        }
+    }
+    assert!(rebalanced > 0, "the drift was meant to unbalance the ranks");
+    if mpi.rank() == 0 {
+        println!("{} ranks: halo and migration match one process ({rebalanced} rebalances)", mpi.size());
+    }
+}
