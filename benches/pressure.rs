@@ -35,7 +35,7 @@ fn pressure_solve(c: &mut Criterion) {
         // The PPE of the current positions, as stages 5–8 of a step build it.
         let grid = CellGrid::build(&p.position, space, cutoff);
         let neighbours = NeighbourList::build(&p.position, space, &grid, cutoff);
-        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &neighbours, space };
+        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &neighbours, space, owned: None };
         let mut n_star = vec![0.0; p.len()];
         operators::number_density(&stencil, references.number_density.r_e, &mut n_star);
         let n0 = references.number_density.n0;
@@ -142,17 +142,9 @@ mod hypre {
         n: usize,
     ) {
         let world = mpi::topology::SimpleCommunicator::world();
-        let matrix = solver.matrix();
+        let all = solver.numbered_rows(|_| true, |i| solver.particle_of().partition_point(|&k| k < i));
+        let rows = cmps_hypre::Rows { first: 0, row_start: &all.row_start, columns: &all.columns, values: &all.values };
         let particle_of = solver.particle_of();
-        let (mut row_start, mut columns, mut values) = (vec![0], Vec::new(), Vec::new());
-        for r in 0..particle_of.len() {
-            // The matrix is symmetric: column r is row r.
-            let (rows, vals) = matrix.column(r);
-            columns.extend(rows.iter().map(|&c| c as usize));
-            values.extend_from_slice(vals);
-            row_start.push(columns.len());
-        }
-        let rows = cmps_hypre::Rows { first: 0, row_start: &row_start, columns: &columns, values: &values };
         let b: Vec<f64> = particle_of.iter().map(|&i| source[i]).collect();
         let options = cmps_hypre::Options {
             tolerance: case.solver.tolerance,

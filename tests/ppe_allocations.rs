@@ -75,7 +75,7 @@ fn pressure_solve_and_neighbour_search_reuse_their_storage() {
                 let mut round = || {
                     grid.rebuild(&p.position, space, cutoff);
                     neighbours.rebuild(&p.position, space, &grid, cutoff);
-                    let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &neighbours, space };
+                    let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &neighbours, space, owned: None };
                     operators::number_density(&stencil, references.number_density.r_e, &mut n_star);
                     pressure.copy_from_slice(&p.pressure);
                     let report = solver.solve(&stencil, &free_surface, &source, &cmps_core::model::weight::LaplacianWeight::standard::<2>(&references.laplacian), 1.0, &params, &mut pressure);

@@ -14,8 +14,11 @@ use cmps_core::model::particles::{Kind, Particles, Vector};
 use cmps_core::model::space::Space;
 use cmps_core::model::weight::w;
 use cmps_core::parallel::decomposition::Decomposition;
+use cmps_core::parallel::distributed::Distributed;
 use cmps_core::parallel::halo::Owned;
 use cmps_core::parallel::mpi::Mpi;
+use cmps_core::scheme::Simulation;
+use cmps_core::setup::case::Case;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -35,6 +38,107 @@ fn halo_and_migration_across_two_and_three_ranks_match_one_process() {
     for ranks in [2, 3] {
         let (status, _) = job("halo_and_migration_across_two_and_three_ranks_match_one_process", ranks);
         assert!(status.success(), "the {ranks}-rank job failed: {status}");
+    }
+}
+
+/// The dam break of `cases/dam_break_2d.toml` at a coarse spacing (459 fluid particles), over
+/// its first 0.3 s: the column collapses and its front runs most of the way to the far wall.
+fn coarse_dam_break() -> Case {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/dam_break_2d.toml")).unwrap();
+    let overrides = [("particles.spacing", "0.01"), ("time.end", "0.3")].map(|(k, v)| (k.to_string(), v.to_string()));
+    Case::from_toml_str_with_overrides(&text, &overrides).unwrap()
+}
+
+/// Where the worker of the dam-break test writes what rank 0 gathered.
+const RESULT: &str = "CMPS_MPI_RESULT";
+
+/// The largest distance [spacings] between a particle on several ranks and the same particle
+/// of the one-process run after 0.3 s of the dam break. The runs differ only in the pressure
+/// solver (hypre's BoomerAMG against cmps's own), both converged to a relative residual of
+/// 1e-9; measured 6.2e-6 (2 ranks) and 6.5e-6 (3 ranks), with a margin of fifteen.
+const POSITION_TOLERANCE: f64 = 1e-4;
+/// The difference of t at any step, in time steps (Δt follows the largest speed): measured
+/// 3.9e-6 and 4.1e-6, with a margin of twenty-five.
+const TIME_TOLERANCE: f64 = 1e-4;
+/// The relative difference of the kinetic and potential energies at any step: measured 7.0e-8
+/// and 7.5e-8, with a margin of thirteen.
+const ENERGY_TOLERANCE: f64 = 1e-6;
+
+#[test]
+fn dam_break_on_two_and_three_ranks_matches_one_process() {
+    if std::env::var_os(WORKER).is_some() {
+        return dam_break_worker();
+    }
+    let mut alone = Simulation::<2>::new(&coarse_dam_break()).unwrap();
+    let mut expected = vec![alone.diagnostics().clone()];
+    while alone.time() < alone.case().time.end {
+        expected.push(alone.step().unwrap().clone());
+    }
+    for ranks in [2, 3] {
+        let path = std::env::temp_dir().join(format!("cmps-mpi-dam-break-{ranks}-{}", std::process::id()));
+        let (status, _) = job_with("dam_break_on_two_and_three_ranks_matches_one_process", ranks, &[(RESULT, path.to_str().unwrap())]);
+        assert!(status.success(), "the {ranks}-rank job failed: {status}");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        let mut lines = text.lines();
+        let mut worst_energy = 0.0f64;
+        let mut worst_time = 0.0f64;
+        for (step, e) in expected.iter().enumerate() {
+            let numbers: Vec<f64> = lines.next().expect("a line per step").split(' ').map(|x| x.parse().unwrap()).collect();
+            let [time, kinetic, potential, fluid] = numbers[..] else { panic!("step {step}: {numbers:?}") };
+            assert_eq!(fluid as usize, e.fluid_particles, "{ranks} ranks, step {step}: fluid particles");
+            worst_time = worst_time.max((time - e.time).abs() / e.dt.max(f64::MIN_POSITIVE));
+            let relative = |x: f64, reference: f64| (x - reference).abs() / reference.abs().max(f64::MIN_POSITIVE);
+            worst_energy = worst_energy.max(relative(kinetic, e.kinetic_energy).max(relative(potential, e.potential_energy)));
+        }
+        let l0 = alone.spacing();
+        let mut worst_position = 0.0f64;
+        for (i, line) in lines.enumerate() {
+            let x: Vec<f64> = line.split(' ').map(|x| x.parse().unwrap()).collect();
+            worst_position = worst_position.max((alone.particles.position[i] - Vector::<2>::new(x[0], x[1])).norm() / l0);
+        }
+        println!("{ranks} ranks: largest differences: energy {worst_energy:.3e}, time {worst_time:.3e} Δt, position {worst_position:.3e} l0");
+        assert!(worst_time <= TIME_TOLERANCE, "{ranks} ranks: times differ by {worst_time:.3e} Δt");
+        assert!(worst_energy <= ENERGY_TOLERANCE, "{ranks} ranks: energies differ by {worst_energy:.3e}");
+        assert!(worst_position <= POSITION_TOLERANCE, "{ranks} ranks: positions differ by {worst_position:.3e} l0");
+    }
+}
+
+/// A rank of the dam-break job: the run, with every particle counted across the ranks at every
+/// step; rank 0 writes each step's time, energies and fluid count, then the final positions.
+fn dam_break_worker() {
+    let mpi = Mpi::initialize().expect("MPI initialised once");
+    let case = coarse_dam_break();
+    let mut run = Distributed::<2>::new(mpi, &case).unwrap();
+    let (_, owned) = run.ids();
+    let total = run.mpi().sum(&[owned.iter().filter(|o| **o).count() as u64])[0] as usize;
+    let mut out = String::new();
+    let mut line = |d: &cmps_core::analysis::diagnostics::Diagnostics| {
+        out += &format!("{:?} {:?} {:?} {}\n", d.time, d.kinetic_energy, d.potential_energy, d.fluid_particles);
+    };
+    line(run.simulation().diagnostics());
+    let mut counted = vec![0u64; total];
+    while run.simulation().time() < case.time.end {
+        let d = run.step().unwrap().clone();
+        line(&d);
+        counted.fill(0);
+        let (ids, owned) = run.ids();
+        for (&id, _) in ids.iter().zip(owned).filter(|(_, o)| **o) {
+            counted[id as usize] += 1;
+        }
+        let copies = run.mpi().sum(&counted);
+        if let Some(id) = copies.iter().position(|&c| c > 1) {
+            panic!("step {}: particle {id} is owned by {} ranks", d.step, copies[id]);
+        }
+        let present = copies.iter().filter(|&&c| c == 1).count();
+        assert_eq!(present, total - d.removed_particles, "step {}: particles owned by some rank", d.step);
+    }
+    if let Some((particles, ids)) = run.gather() {
+        assert_eq!(ids, (0..total as u64).collect::<Vec<_>>(), "every particle gathered once");
+        for x in &particles.position {
+            out += &format!("{:?} {:?}\n", x[0], x[1]);
+        }
+        std::fs::write(std::env::var(RESULT).unwrap(), out).unwrap();
     }
 }
 
@@ -61,6 +165,11 @@ fn a_panic_on_one_rank_ends_the_whole_job() {
 /// Runs the test `name` of this binary as an MPI job of `ranks` ranks (oversubscribed on this
 /// machine's cores); returns its exit status and how long it took.
 fn job(name: &str, ranks: usize) -> (std::process::ExitStatus, Duration) {
+    job_with(name, ranks, &[])
+}
+
+/// [`job`] with `env` set in the ranks' environment.
+fn job_with(name: &str, ranks: usize, env: &[(&str, &str)]) -> (std::process::ExitStatus, Duration) {
     let mut job = Command::new("mpirun")
         // mpirun's own timeout ends the ranks too, where killing mpirun would leave them.
         .args(["--oversubscribe", "--timeout", &JOB_TIMEOUT.as_secs().to_string(), "-np", &ranks.to_string()])
@@ -70,6 +179,7 @@ fn job(name: &str, ranks: usize) -> (std::process::ExitStatus, Duration) {
         .env("RAYON_NUM_THREADS", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
         .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .envs(env.iter().copied())
         .spawn()
         .expect("mpirun (Open MPI's openmpi-bin) on PATH");
     let start = Instant::now();

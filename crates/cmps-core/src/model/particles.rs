@@ -56,6 +56,11 @@ macro_rules! define_particles {
             pub fn columns_mut(&mut self) -> [ColumnMut<'_, D>; FIELDS.len()] {
                 [$( ColumnMut::$element(&mut self.$name), )*]
             }
+
+            /// Particle i takes every field of `other`'s particle k.
+            pub fn copy_from(&mut self, i: usize, other: &Self, k: usize) {
+                $( self.$name[i] = other.$name[k]; )*
+            }
         }
     };
 }

@@ -106,13 +106,21 @@ impl<const D: usize> Owned<D> {
     /// # Panics
     /// If a particle lies in another rank's region: its owner would never receive it.
     pub fn halo_outgoing(&self, decomposition: &Decomposition<D>, rank: usize, radius: f64) -> Vec<Vec<f64>> {
-        let mut outgoing = vec![Vec::new(); decomposition.ranks()];
+        self.halo_sends(decomposition, rank, radius).iter().map(|sends| records(&self.particles, &self.id, sends)).collect()
+    }
+
+    /// The indices of the owned particles that [`Self::halo_outgoing`] sends each rank.
+    ///
+    /// # Panics
+    /// As [`Self::halo_outgoing`].
+    pub fn halo_sends(&self, decomposition: &Decomposition<D>, rank: usize, radius: f64) -> Vec<Vec<usize>> {
+        let mut sends = vec![Vec::new(); decomposition.ranks()];
         for (i, x) in self.particles.position.iter().enumerate() {
             let owner = decomposition.owner(x);
             assert_eq!(owner, rank, "particle {} lies in rank {owner}'s region: migrate before the halo", self.id[i]);
-            decomposition.halo_ranks(x, radius, |to| pack(&self.particles, self.id[i], i, &mut outgoing[to]));
+            decomposition.halo_ranks(x, radius, |to| sends[to].push(i));
         }
-        outgoing
+        sends
     }
 
     /// Takes out the particles that `rank`'s region no longer holds and returns their records,
@@ -156,6 +164,32 @@ impl<const D: usize> Owned<D> {
             id: order.iter().map(|&k| all.id[k]).collect(),
             owned: order.iter().map(|&k| k < owned_count).collect(),
         }
+    }
+}
+
+/// The records of particles `indices` (with their ids), in that order.
+pub fn records<const D: usize>(particles: &Particles<D>, ids: &[u64], indices: &[usize]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(indices.len() * record_len::<D>());
+    for &i in indices {
+        pack(particles, ids[i], i, &mut out);
+    }
+    out
+}
+
+/// Writes the particles of `records` over particles `at` (in that order), which must be the
+/// same particles: `ids[at[k]]` is the id of record k.
+///
+/// # Panics
+/// If a record's id is not that of the particle it would overwrite, or the counts differ:
+/// the halo this refreshes is not the one the records were sent for.
+pub fn overwrite<const D: usize>(particles: &mut Particles<D>, ids: &[u64], at: &[usize], records: &[f64]) {
+    let mut arrived = Particles::<D>::default();
+    let mut arrived_ids = Vec::with_capacity(at.len());
+    unpack(records, &mut arrived, &mut arrived_ids);
+    assert_eq!(arrived_ids.len(), at.len(), "{} records for {} halo copies", arrived_ids.len(), at.len());
+    for (k, &i) in at.iter().enumerate() {
+        assert_eq!(arrived_ids[k], ids[i], "a record for particle {} arrived for {}", arrived_ids[k], ids[i]);
+        particles.copy_from(i, &arrived, k);
     }
 }
 

@@ -3,6 +3,8 @@
 //! transport that sends them. docs/scaling.md says what is built and what is not yet.
 
 pub mod decomposition;
+#[cfg(feature = "mpi")]
+pub mod distributed;
 pub mod halo;
 #[cfg(feature = "mpi")]
 pub mod mpi;

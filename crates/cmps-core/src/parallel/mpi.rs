@@ -75,6 +75,24 @@ impl Mpi {
             .collect()
     }
 
+    /// The communicator of every rank, for the distributed pressure solve.
+    pub fn world(&self) -> &SimpleCommunicator {
+        &self.world
+    }
+
+    /// The largest `x` over every rank.
+    pub fn max(&self, x: f64) -> f64 {
+        let mut total = 0.0;
+        self.world.all_reduce_into(&x, &mut total, SystemOperation::max());
+        total
+    }
+
+    /// The element-wise sum of `x` over every rank, in place.
+    pub fn sum_f64(&self, x: &mut [f64]) {
+        let local = x.to_vec();
+        self.world.all_reduce_into(&local[..], x, SystemOperation::sum());
+    }
+
     /// The element-wise sum of `local` over every rank.
     pub fn sum(&self, local: &[u64]) -> Vec<u64> {
         let mut total = vec![0u64; local.len()];

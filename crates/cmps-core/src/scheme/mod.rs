@@ -5,6 +5,7 @@
 pub mod any;
 pub mod divergence;
 pub mod operators;
+pub mod partners;
 pub mod pool;
 pub mod ppe;
 pub mod registry;

@@ -9,6 +9,7 @@ use crate::model::particles::{Kind, Particles, Vector};
 use crate::model::space::Space;
 use crate::scheme::divergence::DivergenceBounds;
 use crate::scheme::operators::{self, References, Stencil};
+use crate::scheme::partners::{Alone, Partners};
 use crate::scheme::ppe::{PressureSolver, SolveReport};
 use crate::scheme::Scheme;
 use crate::setup::case::Case;
@@ -108,7 +109,7 @@ impl<const D: usize> Simulation<D> {
         };
         particles.number_density = simulation.number_density_of(&particles);
         simulation.particles = particles;
-        simulation.last = simulation.measure(0.0, SolveReport::default(), 0.0);
+        simulation.last = simulation.measure(0.0, SolveReport::default(), 0.0, &Alone);
         Ok(simulation)
     }
 
@@ -117,7 +118,7 @@ impl<const D: usize> Simulation<D> {
         let cutoff = self.scheme.cutoff;
         s.grid.rebuild(&particles.position, &self.space, cutoff);
         s.neighbours.rebuild(&particles.position, &self.space, &s.grid, cutoff);
-        let stencil = Stencil { position: &particles.position, kind: &particles.kind, neighbours: &s.neighbours, space: &self.space };
+        let stencil = Stencil { position: &particles.position, kind: &particles.kind, neighbours: &s.neighbours, space: &self.space, owned: None };
         let mut n = vec![0.0; particles.len()];
         operators::number_density(&stencil, self.scheme.references.number_density.r_e, &mut n);
         n
@@ -147,6 +148,32 @@ impl<const D: usize> Simulation<D> {
     pub fn space(&self) -> &Space<D> {
         &self.space
     }
+    /// The neighbour radius of the scheme: the largest r_e of its operators.
+    pub fn cutoff(&self) -> f64 {
+        self.scheme.cutoff
+    }
+    /// The initial particle spacing l0.
+    pub fn spacing(&self) -> f64 {
+        self.l0
+    }
+
+    /// The particles of each wavemaker's wall, by index.
+    #[cfg(feature = "mpi")]
+    pub(crate) fn wavemaker_particles(&self) -> Vec<Vec<usize>> {
+        self.wavemakers.iter().map(|(_, moving)| moving.clone()).collect()
+    }
+
+    /// Replaces the particles by `particles`, among which `moving[w]` are the particles of
+    /// wavemaker w's wall: a rank's particles and halo of a run on several
+    /// ([`crate::parallel::distributed`]).
+    #[cfg(feature = "mpi")]
+    pub(crate) fn replace_particles(&mut self, particles: Particles<D>, moving: Vec<Vec<usize>>) {
+        assert_eq!(moving.len(), self.wavemakers.len(), "one list per wavemaker");
+        self.particles = particles;
+        for ((_, indices), now) in self.wavemakers.iter_mut().zip(moving) {
+            *indices = now;
+        }
+    }
     /// Diagnostics of the last step (or of the initial state).
     pub fn diagnostics(&self) -> &Diagnostics {
         &self.last
@@ -173,26 +200,30 @@ impl<const D: usize> Simulation<D> {
         if self.case.output.operator_arrays { self.scheme.pressure_gradient.published() } else { Vec::new() }
     }
 
-    pub(super) fn measure(&self, dt: f64, report: SolveReport, wall_seconds: f64) -> Diagnostics {
-        let (momentum, angular_momentum, kinetic_energy) = diagnostics::momentum(&self.particles, self.mass);
+    /// The diagnostics of the current state over every rank (`partners`, [`Alone`] on one
+    /// process): sums over the particles each rank owns, the largest speed over all.
+    pub(super) fn measure(&self, dt: f64, report: SolveReport, wall_seconds: f64, partners: &impl Partners<D>) -> Diagnostics {
+        let own = partners.owned_particles(&self.particles);
+        let (mut momentum, mut angular_momentum, kinetic_energy) = diagnostics::momentum(&own, self.mass);
+        partners.sum_all(&mut momentum);
+        partners.sum_all(&mut angular_momentum);
+        let surface = (0..own.len()).filter(|&i| own.kind[i] == Kind::Fluid && own.free_surface[i]).count();
         Diagnostics {
             step: self.step_count,
             time: self.time,
             dt,
-            fluid_particles: self.particles.fluid_count(),
+            fluid_particles: partners.count(own.fluid_count()),
             removed_particles: self.removed,
             momentum,
             angular_momentum,
-            kinetic_energy,
-            potential_energy: diagnostics::potential_energy(&self.particles, self.mass, &self.potential_gravity()),
+            kinetic_energy: partners.sum(kinetic_energy),
+            potential_energy: partners.sum(diagnostics::potential_energy(&own, self.mass, &self.potential_gravity())),
             energy_budget: EnergyBudget::default(),
-            max_speed: diagnostics::max_speed(&self.particles, |kind| kind == Kind::Fluid).0,
-            surface_particles: (0..self.particles.len())
-                .filter(|&i| self.particles.kind[i] == Kind::Fluid && self.particles.free_surface[i])
-                .count(),
+            max_speed: partners.max(diagnostics::max_speed(&own, |kind| kind == Kind::Fluid).0),
+            surface_particles: partners.count(surface),
             cg_iterations: report.iterations,
             cg_residual: report.residual,
-            wall_seconds,
+            wall_seconds: partners.max(wall_seconds),
         }
     }
 

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use super::operators::stiffness::pressure_courant_step;
 use super::operators::{self, ShiftInput, SourceInput, Stencil};
+use super::partners::{Alone, Partners};
 use super::ppe::SolveReport;
 use super::Simulation;
 use crate::analysis::diagnostics::{self, Diagnostics, EnergyBudget};
@@ -35,10 +36,12 @@ impl<const D: usize> Simulation<D> {
     /// The next time step: Courant, pressure Courant (of the last step's stiffness pressure),
     /// diffusion (of `nu`, the viscosity the explicit terms applied) and `dt_max` limits,
     /// clipped to end at `time.end`.
-    fn time_step(&self, nu: f64) -> Result<f64> {
+    fn time_step(&self, nu: f64, partners: &impl Partners<D>) -> Result<f64> {
         let t = &self.scheme.time;
         // Every particle that moves counts, walls too (a wavemaker must not jump a spacing).
-        let (max_speed, particle) = diagnostics::max_speed(&self.particles, |_| true);
+        // Halo copies are copies of other ranks' particles, so a maximum may count them.
+        let (local_speed, particle) = diagnostics::max_speed(&self.particles, |_| true);
+        let max_speed = partners.max(local_speed);
         let mut dt = t.dt_max;
         if max_speed > 0.0 {
             dt = dt.min(t.courant * self.l0 / max_speed);
@@ -61,22 +64,24 @@ impl<const D: usize> Simulation<D> {
     /// Advances one time step (on a thread of the solver's pool, see [`crate::scheme::pool`]);
     /// returns its diagnostics.
     pub fn step(&mut self) -> Result<&Diagnostics> {
-        crate::scheme::pool::install(|| self.step_on_pool())
+        crate::scheme::pool::install(|| self.step_with(&mut Alone))
     }
 
-    /// The step, taken again from its start with a smaller Δt while its solve breaks the
-    /// pressure Courant limit ([`operators::stiffness`]); then the divergence checks.
-    fn step_on_pool(&mut self) -> Result<&Diagnostics> {
+    /// The step among `partners`, the other ranks of a run on several
+    /// ([`crate::scheme::partners`]), on the calling thread (MPI is called from it); taken
+    /// again from its start with a smaller Δt while its solve breaks the pressure Courant limit
+    /// ([`operators::stiffness`]); then the divergence checks.
+    pub fn step_with(&mut self, partners: &mut impl Partners<D>) -> Result<&Diagnostics> {
         let started = Instant::now();
         // Stages 1–2 come before Δt, whose diffusion limit needs the state's eddy viscosity.
-        let nu = self.explicit_terms();
-        let mut dt = self.time_step(nu)?;
+        let nu = partners.max(self.explicit_terms(partners.owned()));
+        let mut dt = self.time_step(nu, partners)?;
         self.scratch.start.clone_from(&self.particles);
         for count in 1..=STEP_ATTEMPTS {
-            let mut attempt = self.advance(dt)?;
+            let mut attempt = self.advance(dt, partners)?;
             if attempt.limit >= dt || count == STEP_ATTEMPTS {
-                self.finish_step(dt, &mut attempt)?;
-                self.last = self.measure(dt, attempt.report, started.elapsed().as_secs_f64());
+                self.finish_step(dt, &mut attempt, partners)?;
+                self.last = self.measure(dt, attempt.report, started.elapsed().as_secs_f64(), partners);
                 self.last.energy_budget = attempt.budget;
                 self.bounds.check(&self.particles, self.last.energy_budget.pressure, self.step_count, self.time)?;
                 return Ok(&self.last);
@@ -87,7 +92,7 @@ impl<const D: usize> Simulation<D> {
             self.neighbours_at_start();
             dt = RETRY_MARGIN * attempt.limit;
             let (max_speed, particle) = diagnostics::max_speed(&self.particles, |_| true);
-            self.check_time_step(dt, max_speed, particle)?;
+            self.check_time_step(dt, partners.max(max_speed), particle)?;
         }
         unreachable!("the last attempt is always taken")
     }
@@ -101,24 +106,27 @@ impl<const D: usize> Simulation<D> {
 
     /// Stages 1–2: the neighbours at rⁿ and the viscous acceleration ν⟨∇²u⟩ (eq 4, or eqs 27–30
     /// with the SPS eddy viscosity); returns the largest viscosity applied, which limits Δt.
-    fn explicit_terms(&mut self) -> f64 {
+    fn explicit_terms(&mut self, owned: Option<&[bool]>) -> f64 {
         self.neighbours_at_start();
         let Self { particles: p, scratch: s, space, scheme, .. } = self;
         s.acceleration.resize(p.len(), Vector::<D>::zeros());
-        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
+        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space, owned };
         scheme.viscosity.acceleration(&stencil, &p.velocity, &mut s.acceleration)
     }
 
     /// Stages 3–11 over Δt, from the explicit terms and the neighbours at rⁿ.
-    fn advance(&mut self, dt: f64) -> Result<Attempt> {
+    /// Every stage that a later stage reads at neighbours ends with `partners.refresh`: the halo
+    /// copies take their owners' values (nothing on one process).
+    fn advance(&mut self, dt: f64, partners: &impl Partners<D>) -> Result<Attempt> {
         let n = self.particles.len();
         let potential_gravity = self.potential_gravity();
         let Self { particles: p, scratch: s, space, scheme, .. } = self;
         let cutoff = scheme.cutoff;
+        let owned = partners.owned();
         s.velocity_change.resize(n, Vector::<D>::zeros());
         // The fluid's mechanical energy, marked after each stage for the energy budget.
         let (mass, gravity, density) = (self.mass, self.gravity, self.density);
-        let energy = |p: &Particles<D>| diagnostics::mechanical_energy(p, mass, &potential_gravity);
+        let energy = |p: &Particles<D>| partners.sum(diagnostics::mechanical_energy(&partners.owned_particles(p), mass, &potential_gravity));
         let mut budget = EnergyBudget::default();
         let mut mark = energy(p);
 
@@ -138,15 +146,17 @@ impl<const D: usize> Simulation<D> {
             }
         });
         p.position.par_iter_mut().zip(p.velocity.par_iter()).for_each(|(x, u)| *x += u * dt);
+        partners.refresh(p);
         budget.explicit = since(&mut mark, energy(p));
         // 4. Collision stage on the predicted state (pairwise antisymmetric): Δu, and r* += ΔuΔt.
         if let Some(collision) = &mut scheme.collision {
-            let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
+            let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space, owned };
             collision.velocity_change(&stencil, &p.velocity, dt, &mut s.velocity_change);
             for i in 0..n {
                 p.velocity[i] += s.velocity_change[i];
                 p.position[i] += s.velocity_change[i] * dt;
             }
+            partners.refresh(p);
         }
         budget.collision = since(&mut mark, energy(p));
         for x in p.position.iter_mut() {
@@ -155,9 +165,12 @@ impl<const D: usize> Simulation<D> {
         // 5. Number density n* at r*.
         s.grid.rebuild(&p.position, space, cutoff);
         s.neighbours.rebuild(&p.position, space, &s.grid, cutoff);
-        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
         s.n_star.resize(n, 0.0);
-        operators::number_density(&stencil, scheme.references.number_density.r_e, &mut s.n_star);
+        operators::number_density(
+            &Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space, owned },
+            scheme.references.number_density.r_e,
+            &mut s.n_star,
+        );
         // 6. Free surface: n* < β n0 (Dirichlet p = 0).
         let n0 = scheme.references.number_density.n0;
         let beta = scheme.surface_threshold;
@@ -165,24 +178,31 @@ impl<const D: usize> Simulation<D> {
             p.free_surface[i] = p.kind[i] != Kind::Dummy && s.n_star[i] < beta * n0;
         }
         p.number_density.copy_from_slice(&s.n_star);
+        partners.refresh(p);
+        s.n_star.copy_from_slice(&p.number_density);
         // 7–8. PPE: −⟨∇²p⟩ = b (the chosen source), solved by preconditioned CG from the last p.
+        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space, owned };
         s.source.resize(n, 0.0);
         scheme.source.source(&SourceInput { stencil: &stencil, n_star: &s.n_star, velocity: &p.velocity, dt }, &mut s.source);
         let compressibility_term = density * scheme.compressibility / (dt * dt);
         let laplacian = &scheme.laplacian;
-        let report = self.solver.solve(&stencil, &p.free_surface, &s.source, laplacian, compressibility_term, &scheme.solve, &mut p.pressure);
+        let report = partners.solve(&mut self.solver, &stencil, &p.free_surface, &s.source, laplacian, compressibility_term, &scheme.solve, &mut p.pressure);
         if !report.converged && (scheme.on_failure == OnFailure::Fail || !report.residual.is_finite()) {
             return Err(Error::PpeNotConverged { step: self.step_count + 1, time: self.time + dt, iterations: report.iterations, residual: report.residual });
         }
         if scheme.clamp_negative_pressure {
             p.pressure.iter_mut().for_each(|x| *x = x.max(0.0));
         }
+        partners.refresh(p);
         s.pressure_with_dummies.resize(n, 0.0);
+        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space, owned };
         operators::extrapolate_dummy_pressure(&stencil, density, &gravity, &p.pressure, &mut s.pressure_with_dummies);
         std::mem::swap(&mut p.pressure, &mut s.pressure_with_dummies);
+        partners.refresh(p);
         // 9. Pressure gradient at r*: MPS eq 6 or CMPS eq 25, with its stiffness P_s.
         s.grad_p.resize(n, Vector::<D>::zeros());
-        self.stiffness_pressure = scheme.pressure_gradient.gradient(&stencil, &p.pressure, &mut s.grad_p);
+        let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space, owned };
+        self.stiffness_pressure = partners.max(scheme.pressure_gradient.gradient(&stencil, &p.pressure, &mut s.grad_p));
         let limit = pressure_courant_step(scheme.time.pressure_courant, self.l0, density, self.stiffness_pressure);
         // 10. Corrector: uⁿ⁺¹ = u* − (Δt/ρ)⟨∇p⟩, rⁿ⁺¹ = r* − (Δt²/ρ)⟨∇p⟩.
         let scale = dt / density;
@@ -190,12 +210,13 @@ impl<const D: usize> Simulation<D> {
             *u -= g * scale;
             *x -= g * (scale * dt);
         });
+        partners.refresh(p);
         budget.pressure = since(&mut mark, energy(p));
         // 11. Shifting at rⁿ⁺¹ with the step's neighbours: δr, and the velocity carried along.
         if let Some(shifting) = &mut scheme.shifting {
             s.shift.resize(n, Vector::<D>::zeros());
             {
-                let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space };
+                let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &s.neighbours, space, owned };
                 let input = ShiftInput { stencil: &stencil, free_surface: &p.free_surface, velocity: &p.velocity, dt };
                 shifting.shift(&input, &mut s.shift, &mut s.velocity_change);
             }
@@ -203,6 +224,7 @@ impl<const D: usize> Simulation<D> {
                 *x += dr;
                 *u += du;
             });
+            partners.refresh(p);
             budget.shifting = since(&mut mark, energy(p));
         }
         Ok(Attempt { report, budget, energy: mark, limit })
@@ -210,7 +232,7 @@ impl<const D: usize> Simulation<D> {
 
     /// Stage 12 of an accepted step: the clock advances, particles that left the domain are
     /// removed, and non-finite values stop the run.
-    fn finish_step(&mut self, dt: f64, attempt: &mut Attempt) -> Result<()> {
+    fn finish_step(&mut self, dt: f64, attempt: &mut Attempt, partners: &mut impl Partners<D>) -> Result<()> {
         let n = self.particles.len();
         let potential_gravity = self.potential_gravity();
         let (mass, space) = (self.mass, &self.space);
@@ -226,7 +248,8 @@ impl<const D: usize> Simulation<D> {
         }
         s.keep.clear();
         s.keep.extend(p.position.iter_mut().map(|x| space.wrap(x)));
-        let leaving = s.keep.iter().filter(|k| !**k).count();
+        let owns = |i: usize| partners.owned().is_none_or(|owned| owned[i]);
+        let leaving = partners.count((0..n).filter(|&i| !s.keep[i] && owns(i)).count());
         if let Some(i) = (0..n).find(|&i| !s.keep[i] && p.kind[i] != Kind::Fluid) {
             return Err(Error::case(
                 "domain",
@@ -235,11 +258,13 @@ impl<const D: usize> Simulation<D> {
         }
         if leaving > 0 {
             p.retain(&s.keep);
+            partners.retain(&s.keep);
             self.removed += leaving;
-            if p.fluid_count() == 0 {
+            if partners.count(partners.owned_particles(p).fluid_count()) == 0 {
                 return Err(Error::NoFluidLeft { step: self.step_count, time: self.time });
             }
-            attempt.budget.removed = since(&mut attempt.energy, diagnostics::mechanical_energy(p, mass, &potential_gravity));
+            let energy = diagnostics::mechanical_energy(&partners.owned_particles(p), mass, &potential_gravity);
+            attempt.budget.removed = since(&mut attempt.energy, partners.sum(energy));
         }
         Ok(())
     }

@@ -181,7 +181,7 @@ mod tests {
 
     /// Σᵢ Fᵢ and Σᵢ rᵢ × Fᵢ of the pressure forces Fᵢ = −⟨∇p⟩ᵢ (unit volume and density).
     fn totals(cloud: &Cloud, gradient: &mut dyn PressureGradient<2>) -> (f64, f64) {
-        let stencil = Stencil { position: &cloud.position, kind: &cloud.kind, neighbours: &cloud.neighbours, space: &cloud.space };
+        let stencil = Stencil { position: &cloud.position, kind: &cloud.kind, neighbours: &cloud.neighbours, space: &cloud.space, owned: None };
         let mut grad = vec![Vector::<2>::zeros(); 400];
         gradient.gradient(&stencil, &cloud.pressure, &mut grad);
         let force: Vector<2> = grad.iter().map(|g| -g).sum();
@@ -206,7 +206,7 @@ mod tests {
     #[test]
     fn pair_forces_are_bitwise_antisymmetric() {
         let cloud = random_cloud(11);
-        let stencil = Stencil { position: &cloud.position, kind: &cloud.kind, neighbours: &cloud.neighbours, space: &cloud.space };
+        let stencil = Stencil { position: &cloud.position, kind: &cloud.kind, neighbours: &cloud.neighbours, space: &cloud.space, owned: None };
         for i in 0..400 {
             for &j in cloud.neighbours.of(i) {
                 let (r_ij, r_ji) = (stencil.r_ij(i, j), stencil.r_ij(j, i));
@@ -231,7 +231,7 @@ mod tests {
         let reference = LatticeReference::on_lattice::<2>(l0, 2.1 * l0);
         let grid = CellGrid::build(&position, &space, reference.r_e);
         let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let gradient_of = |mut op: Box<dyn PressureGradient<2>>| {
             let mut grad = vec![Vector::<2>::zeros(); n * n];
             op.gradient(&stencil, &pressure, &mut grad);

@@ -173,7 +173,7 @@ mod tests {
         let space = Space::new(Vector::<D>::repeat(-1.0), Vector::<D>::repeat(2.0), [false; D]);
         let grid = CellGrid::build(position, &space, 2.1 * L0);
         let neighbours = NeighbourList::build(position, &space, &grid, 2.1 * L0);
-        let stencil = Stencil { position, kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position, kind, neighbours: &neighbours, space: &space, owned: None };
         let mut guard = CollisionGuard { distance: 0.5 * L0, wall_distance: wall_reach(D) * L0, restitution: 0.2, normals: WallNormals::default() };
         let mut du = vec![Vector::<D>::zeros(); position.len()];
         guard.velocity_change(&stencil, velocity, 1e-3, &mut du);

@@ -205,7 +205,7 @@ mod tests {
 
     fn gradient_of(op: &mut dyn PressureGradient<2>, position: &[Vector<2>], space: &Space<2>, neighbours: &NeighbourList, pressure: &[f64]) -> Vec<Vector<2>> {
         let kind = vec![Kind::Fluid; position.len()];
-        let stencil = Stencil { position, kind: &kind, neighbours, space };
+        let stencil = Stencil { position, kind: &kind, neighbours, space, owned: None };
         let mut grad = vec![Vector::<2>::zeros(); position.len()];
         op.gradient(&stencil, pressure, &mut grad);
         grad

@@ -144,7 +144,7 @@ mod tests {
         }
 
         fn velocity_change(&self, ds: &mut DynamicStabilisation, velocity: &[Vector<2>]) -> Vec<Vector<2>> {
-            let stencil = Stencil { position: &self.position, kind: &self.kind, neighbours: &self.neighbours, space: &self.space };
+            let stencil = Stencil { position: &self.position, kind: &self.kind, neighbours: &self.neighbours, space: &self.space, owned: None };
             let mut out = vec![Vector::<2>::repeat(f64::NAN); self.position.len()];
             ds.velocity_change(&stencil, velocity, DT, &mut out);
             out
@@ -207,7 +207,7 @@ mod tests {
     #[test]
     fn pair_terms_are_bitwise_antisymmetric_and_momentum_is_kept() {
         let (cloud, velocity) = random_cloud(3);
-        let stencil = Stencil { position: &cloud.position, kind: &cloud.kind, neighbours: &cloud.neighbours, space: &cloud.space };
+        let stencil = Stencil { position: &cloud.position, kind: &cloud.kind, neighbours: &cloud.neighbours, space: &cloud.space, owned: None };
         let mut acting = 0;
         for i in 0..400 {
             for &j in cloud.neighbours.of(i) {

@@ -108,7 +108,7 @@ mod tests {
                 .collect();
             let grid = CellGrid::build(&position, &space, reference.r_e);
             let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
-            let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+            let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
             let mut n_star = vec![0.0; n * n];
             number_density(&stencil, reference.r_e, &mut n_star);
             let mut b = vec![0.0; n * n];

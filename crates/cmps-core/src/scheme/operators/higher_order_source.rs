@@ -104,7 +104,7 @@ mod tests {
         fn rate(&self, velocity: &[Vector<2>]) -> Vec<f64> {
             let grid = CellGrid::build(&self.position, &self.space, R_E);
             let neighbours = NeighbourList::build(&self.position, &self.space, &grid, R_E);
-            let stencil = Stencil { position: &self.position, kind: &self.kind, neighbours: &neighbours, space: &self.space };
+            let stencil = Stencil { position: &self.position, kind: &self.kind, neighbours: &neighbours, space: &self.space, owned: None };
             let mut rate = vec![0.0; self.position.len()];
             number_density_rate(&stencil, velocity, R_E, &mut rate);
             rate
@@ -113,7 +113,7 @@ mod tests {
         fn number_density(&self, position: &[Vector<2>]) -> Vec<f64> {
             let grid = CellGrid::build(position, &self.space, R_E);
             let neighbours = NeighbourList::build(position, &self.space, &grid, R_E);
-            let stencil = Stencil { position, kind: &self.kind, neighbours: &neighbours, space: &self.space };
+            let stencil = Stencil { position, kind: &self.kind, neighbours: &neighbours, space: &self.space, owned: None };
             let mut n = vec![0.0; position.len()];
             number_density(&stencil, R_E, &mut n);
             n

@@ -87,7 +87,7 @@ mod tests {
         let reference = LatticeReference::on_lattice::<2>(l0, 2.1 * l0);
         let grid = CellGrid::build(&position, &space, reference.r_e);
         let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let mut n_star = vec![0.0; 225];
         number_density(&stencil, reference.r_e, &mut n_star);
         let references = References { number_density: reference, gradient: reference, laplacian: reference };

@@ -50,6 +50,11 @@ pub struct Stencil<'a, const D: usize> {
     pub kind: &'a [Kind],
     pub neighbours: &'a NeighbourList,
     pub space: &'a Space<D>,
+    /// The particles this process owns, where a maximum over particles counts; `None`: all of
+    /// them (one process). On several ranks the others are halo copies, whose sums lack
+    /// neighbours beyond the halo and whose values the step takes from their owners
+    /// ([`crate::scheme::partners`]).
+    pub owned: Option<&'a [bool]>,
 }
 
 /// A per-particle quantity summed over pairs: a scalar or a vector.
@@ -82,6 +87,12 @@ impl<const D: usize> Stencil<'_, D> {
 
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
+    }
+
+    /// Whether particle i counts in a maximum over particles: this process owns it.
+    #[inline]
+    pub fn counts(&self, i: usize) -> bool {
+        self.owned.is_none_or(|owned| owned[i])
     }
 
     /// The pair loop of every operator: for each fluid particle i, outᵢ = scale · Σⱼ, where
@@ -165,10 +176,10 @@ pub trait PressureGradient<const D: usize>: Send + Sync {
     }
 }
 
-/// maxᵢ f(i) over the fluid particles (0 if none), in parallel; a maximum does not depend on
+/// maxᵢ f(i) over the fluid particles this process owns (0 if none), in parallel; a maximum does not depend on
 /// the order of the reduction, so neither on the thread count.
 pub fn fluid_maximum<const D: usize>(stencil: &Stencil<'_, D>, f: impl Fn(usize) -> f64 + Sync + Send) -> f64 {
-    (0..stencil.len()).into_par_iter().filter(|&i| stencil.kind[i] == Kind::Fluid).map(f).reduce(|| 0.0, f64::max)
+    (0..stencil.len()).into_par_iter().filter(|&i| stencil.kind[i] == Kind::Fluid && stencil.counts(i)).map(f).reduce(|| 0.0, f64::max)
 }
 
 /// The viscous acceleration ν∇²u at fluid particles.

@@ -307,7 +307,7 @@ mod tests {
         let grid = CellGrid::build(positions, space, r_e);
         let neighbours = NeighbourList::build(positions, space, &grid, r_e);
         let kind = vec![Kind::Fluid; positions.len()];
-        let stencil = Stencil { position: positions, kind: &kind, neighbours: &neighbours, space };
+        let stencil = Stencil { position: positions, kind: &kind, neighbours: &neighbours, space, owned: None };
         let mut out = vec![Vector::<D>::zeros(); positions.len()];
         operator.acceleration(&stencil, velocity, &mut out);
         out
@@ -485,7 +485,7 @@ mod tests {
     fn accelerations_of_kinds(operator: &mut dyn Viscosity<2>, positions: &[Vector<2>], space: &Space<2>, velocity: &[Vector<2>], kind: &[Kind]) -> (Vec<Vector<2>>, f64) {
         let grid = CellGrid::build(positions, space, R_E);
         let neighbours = NeighbourList::build(positions, space, &grid, R_E);
-        let stencil = Stencil { position: positions, kind, neighbours: &neighbours, space };
+        let stencil = Stencil { position: positions, kind, neighbours: &neighbours, space, owned: None };
         let mut out = vec![Vector::<2>::zeros(); positions.len()];
         let nu = operator.acceleration(&stencil, velocity, &mut out);
         (out, nu)

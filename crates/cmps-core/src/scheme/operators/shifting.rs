@@ -199,7 +199,7 @@ mod tests {
         let grid = CellGrid::build(position, &space, 2.1 * L0);
         let neighbours = NeighbourList::build(position, &space, &grid, 2.1 * L0);
         let kind = vec![Kind::Fluid; position.len()];
-        let stencil = Stencil { position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let free_surface: Vec<bool> = (0..position.len()).map(|k| k / N == N - 1).collect();
         let velocity: Vec<Vector<2>> = position.iter().map(&u).collect();
         let (mut dr, mut du) = (vec![Vector::<2>::zeros(); position.len()], vec![Vector::<2>::zeros(); position.len()]);

@@ -64,7 +64,7 @@ impl Sps {
         Self { length_squared: (smagorinsky_constant * l0).powi(2), reference, nu_t: Vec::new() }
     }
 
-    /// ν_t of every particle into [`Sps::nu_t`]; returns its largest value over the fluid.
+    /// ν_t of every particle into [`Sps::nu_t`]; returns its largest value over the fluid this process owns.
     pub fn evaluate<const D: usize>(&mut self, stencil: &Stencil<'_, D>, velocity: &[Vector<D>]) -> f64 {
         let (length_squared, reference) = (self.length_squared, self.reference);
         self.nu_t.resize(stencil.len(), 0.0);
@@ -75,7 +75,7 @@ impl Sps {
                 0.0
             };
         });
-        self.nu_t.par_iter().copied().reduce(|| 0.0, f64::max)
+        self.nu_t.par_iter().enumerate().filter(|&(i, _)| stencil.counts(i)).map(|(_, &nu_t)| nu_t).reduce(|| 0.0, f64::max)
     }
 }
 
@@ -154,7 +154,7 @@ mod tests {
     /// ν_t of every particle of `positions` moving with u = u0 + L x.
     fn eddy_viscosity<const D: usize>(positions: &[Vector<D>], space: &Space<D>, neighbours: &NeighbourList, gradient: &SMatrix<f64, D, D>) -> Vec<f64> {
         let kind = vec![Kind::Fluid; positions.len()];
-        let stencil = Stencil { position: positions, kind: &kind, neighbours, space };
+        let stencil = Stencil { position: positions, kind: &kind, neighbours, space, owned: None };
         let u0 = Vector::<D>::from_fn(|k, _| 0.4 - 0.3 * k as f64);
         let velocity: Vec<Vector<D>> = positions.iter().map(|x| u0 + gradient * x).collect();
         let mut sps = Sps::new(C_S, L0, LatticeReference::on_lattice::<D>(L0, R_E));
@@ -222,7 +222,7 @@ mod tests {
     fn only_fluid_particles_have_an_eddy_viscosity() {
         let (positions, space, neighbours, _) = cloud::<2>(9, 0.0, 1);
         let kind: Vec<Kind> = (0..positions.len()).map(|i| [Kind::Fluid, Kind::Wall, Kind::Dummy][i % 3]).collect();
-        let stencil = Stencil { position: &positions, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &positions, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let velocity: Vec<Vector<2>> = positions.iter().map(|x| Vector::<2>::new(2.0 * x[1], 0.0)).collect();
         let mut sps = Sps::new(C_S, L0, LatticeReference::on_lattice::<2>(L0, R_E));
         sps.evaluate(&stencil, &velocity);

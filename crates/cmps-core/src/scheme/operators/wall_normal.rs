@@ -150,7 +150,7 @@ mod tests {
         let cutoff = 3.1 * l0;
         let grid = CellGrid::build(&position, &space, cutoff);
         let neighbours = NeighbourList::build(&position, &space, &grid, cutoff);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let mut normals = WallNormals::default();
         normals.update(&stencil);
         for (k, x) in position.iter().enumerate() {
@@ -202,7 +202,7 @@ mod tests {
         let cutoff = 3.1 * l0;
         let grid = CellGrid::build(&position, &space, cutoff);
         let neighbours = NeighbourList::build(&position, &space, &grid, cutoff);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let gradient_of = |mut op: Box<dyn PressureGradient<2>>| {
             let mut grad = vec![Vector::<2>::zeros(); position.len()];
             op.gradient(&stencil, &pressure, &mut grad);

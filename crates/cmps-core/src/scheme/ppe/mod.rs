@@ -73,6 +73,17 @@ pub struct Assembly {
     pub closed_clusters: usize,
 }
 
+/// Rows of the PPE in compressed form ([`PressureSolver::numbered_rows`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NumberedRows {
+    /// The particle of each row.
+    pub particle: Vec<usize>,
+    /// Row k's entries are `row_start[k]..row_start[k + 1]` of `columns` and `values`.
+    pub row_start: Vec<usize>,
+    pub columns: Vec<usize>,
+    pub values: Vec<f64>,
+}
+
 /// Reusable storage of the pressure solve.
 #[derive(Default)]
 pub struct PressureSolver {
@@ -243,6 +254,24 @@ impl PressureSolver {
         &self.particle_of
     }
 
+    /// The rows of the last assembly's unknowns whose particles `keep` selects, in compressed
+    /// rows, each column renumbered as `number` of its particle: the block a rank hands a
+    /// distributed solver, in the numbering of the whole system.
+    pub fn numbered_rows(&self, keep: impl Fn(usize) -> bool, number: impl Fn(usize) -> usize) -> NumberedRows {
+        let mut rows = NumberedRows { row_start: vec![0], ..Default::default() };
+        for (r, &i) in self.particle_of.iter().enumerate() {
+            if keep(i) {
+                // The matrix is symmetric: column r is row r.
+                let (entries, values) = self.matrix.column(r);
+                rows.columns.extend(entries.iter().map(|&c| number(self.particle_of[c as usize])));
+                rows.values.extend_from_slice(values);
+                rows.row_start.push(rows.columns.len());
+                rows.particle.push(i);
+            }
+        }
+        rows
+    }
+
     /// With no compressibility, a cluster of unknowns that touches no free-surface particle makes
     /// the matrix singular; as the MPS textbook does, double its diagonal. Returns the number of
     /// such clusters.
@@ -372,7 +401,7 @@ mod tests {
         let (position, kind, free_surface, space, reference) = block();
         let grid = CellGrid::build(&position, &space, reference.r_e);
         let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let source: Vec<f64> = position.iter().map(|x| 1000.0 * (1.0 + x[0] - x[1])).collect();
         for preconditioner in ALL {
             let params = params(preconditioner);
@@ -408,7 +437,7 @@ mod tests {
         let (position, kind, free_surface, space, reference) = block();
         let grid = CellGrid::build(&position, &space, reference.r_e);
         let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let c = 123.0;
         let mut solver = PressureSolver::default();
         let assembly = solver.assemble(&stencil, &free_surface, &LaplacianWeight::standard::<2>(&reference), c);
@@ -434,7 +463,7 @@ mod tests {
         let free_surface = vec![false; position.len()];
         let grid = CellGrid::build(&position, &space, reference.r_e);
         let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let source = vec![1.0; position.len()];
         for preconditioner in ALL {
             let mut pressure = vec![0.0; position.len()];
@@ -457,7 +486,7 @@ mod tests {
         let reference = LatticeReference::on_lattice::<2>(l0, 3.1 * l0);
         let grid = CellGrid::build(&position, &space, reference.r_e);
         let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let source: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
         let mut pressure = vec![0.0; n];
         let report = PressureSolver::default().solve(&stencil, &free_surface, &source, &LaplacianWeight::standard::<2>(&reference), 0.0, &params(Preconditioner::Ic0), &mut pressure);
@@ -471,7 +500,7 @@ mod tests {
         let (position, kind, free_surface, space, reference) = block();
         let grid = CellGrid::build(&position, &space, reference.r_e);
         let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let source: Vec<f64> = position.iter().map(|x| 1000.0 * (1.0 + x[0] - x[1])).collect();
         let solve_on = |threads: usize, preconditioner: Preconditioner| {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
@@ -504,7 +533,7 @@ mod tests {
         let (position, kind, free_surface, space, reference) = block_of(122);
         let grid = CellGrid::build(&position, &space, reference.r_e);
         let neighbours = NeighbourList::build(&position, &space, &grid, reference.r_e);
-        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space };
+        let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let mut solver = PressureSolver::default();
         let assembly = solver.assemble(&stencil, &free_surface, &LaplacianWeight::standard::<2>(&reference), 0.0);
         let m = assembly.unknowns;
