@@ -44,8 +44,10 @@ cargo test --release --workspace --lib --bins --examples --benches "${others[@]/
 cargo test --release --workspace --doc
 
 # The MPI tests, where Open MPI and hypre are installed: cmps-core with its `mpi` feature (this
-# compiles cmps-core once more, with rsmpi) and cmps-hypre with its `hypre` feature; each test
-# starts mpirun itself. CI sets CMPS_REQUIRE_MPI=1.
+# compiles cmps-core once more, with rsmpi and hypre) and cmps-hypre with its `hypre` feature;
+# each test starts mpirun itself. The `cmps` binary's run across ranks comes last, after the
+# second lane: its MPI build replaces target/release/cmps, which the lane's tests run. CI sets
+# CMPS_REQUIRE_MPI=1.
 mpi_packages="libopenmpi-dev openmpi-bin libclang-dev libhypre-dev"
 # What the two crates link against: libHYPRE.so (the -dev symlink) and libclang (rsmpi's bindgen).
 # Files, not `ldconfig -p | grep -q`: grep's early exit kills ldconfig by SIGPIPE under pipefail.
@@ -57,9 +59,10 @@ have_library() {
   return 1
 }
 if command -v mpirun > /dev/null && command -v mpicc > /dev/null && have_library 'libHYPRE.so' && have_library 'libclang*.so*'; then
-  phase "MPI: halo exchange and migration, and hypre's PCG, under mpirun -np 1 to 3"
+  phase "MPI: halo exchange, migration and the distributed step against one process, and hypre's PCG, under mpirun -np 1 to 3"
   cargo test --release -p cmps-core --features mpi --test mpi
   cargo test --release -p cmps-hypre --features hypre
+  mpi_run=1
 elif [ "${CMPS_REQUIRE_MPI:-0}" = 1 ]; then
   echo "CMPS_REQUIRE_MPI=1 but Open MPI or hypre is not installed (Debian: $mpi_packages)" >&2
   exit 1
@@ -82,5 +85,10 @@ status=0
 wait "$lane" || status=$?
 lane=""
 cat "$lane_log"
+if [ -n "${mpi_run:-}" ]; then
+  phase "MPI: mpirun -np 2 and 3 cmps run against one process, a checkpoint of two ranks resumed on three"
+  cargo test --release -p cmps-cli --features mpi --test mpi_run
+fi
+
 phase "done"
 exit "$status"

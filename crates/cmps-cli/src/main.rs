@@ -31,6 +31,8 @@ macro_rules! say {
 }
 
 mod interrupt;
+#[cfg(feature = "mpi")]
+mod ranks;
 mod render;
 
 /// Incompressible free-surface flow by MPS and CMPS (Khayyer & Gotoh 2008).
@@ -291,28 +293,36 @@ fn inject_nan(simulation: &mut AnySimulation, particle: usize) -> Result<(), Fai
 /// MPI's, and Slurm's `srun` (its step's task count).
 const MPI_SIZE_VARIABLES: [&str; 3] = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_STEP_NUM_TASKS"];
 
-/// `mpirun -np N cmps run` with N > 1 would run the whole case N times into one directory: refused
-/// until runs are distributed (docs/scaling.md says what is built).
-fn refuse_several_ranks() -> Result<(), Failure> {
-    for variable in MPI_SIZE_VARIABLES {
-        if let Ok(size) = std::env::var(variable)
-            && size.trim().parse::<u64>().is_ok_and(|n| n > 1)
-        {
-            return Err(Failure::Exit {
-                code: INPUT_ERROR,
-                message: format!(
-                    "error: started as one of {size} MPI ranks ({variable}={size}); `cmps run` runs a case on one process \
-                     (threads: RAYON_NUM_THREADS), and {size} ranks would each write the whole run into the same directory. \
-                     Start it without mpirun; runs across ranks are not built yet (docs/scaling.md)"
-                ),
-            });
-        }
-    }
-    Ok(())
+/// The job size a launcher gave this process, with the variable that says it, when it is more
+/// than one rank.
+fn launched_ranks() -> Option<(&'static str, u64)> {
+    MPI_SIZE_VARIABLES.into_iter().find_map(|variable| {
+        let size = std::env::var(variable).ok()?.trim().parse::<u64>().ok()?;
+        (size > 1).then_some((variable, size))
+    })
+}
+
+/// `mpirun -np N cmps run` with N > 1: the run across the ranks ([`ranks`]).
+#[cfg(feature = "mpi")]
+fn on_ranks(case: &Case, dir: &Path, resume: bool, quiet: bool, _launched: (&str, u64)) -> Result<(), Failure> {
+    ranks::run(case, dir, resume, quiet)
+}
+
+/// … refused by a build without the `mpi` feature, which would run the whole case N times into
+/// one directory.
+#[cfg(not(feature = "mpi"))]
+fn on_ranks(_: &Case, _: &Path, _: bool, _: bool, (variable, size): (&str, u64)) -> Result<(), Failure> {
+    Err(Failure::Exit {
+        code: INPUT_ERROR,
+        message: format!(
+            "error: started as one of {size} MPI ranks ({variable}={size}), but this cmps was built without MPI, and {size} copies \
+             would each write the whole run into the same directory. Start it without mpirun, or build it with \
+             `cargo build --release -p cmps-cli --features mpi` (Open MPI and hypre, docs/scaling.md)"
+        ),
+    })
 }
 
 fn run(path: &Path, out: Option<PathBuf>, end: Option<f64>, overrides: &[String], quiet: bool, resume: bool) -> Result<(), Failure> {
-    refuse_several_ranks()?;
     let mut overrides = parse_overrides(overrides)?;
     if let Some(end) = end {
         overrides.push(("time.end".into(), format!("{end:e}")));
@@ -321,6 +331,12 @@ fn run(path: &Path, out: Option<PathBuf>, end: Option<f64>, overrides: &[String]
     let source = Source { path, text: &text, overrides: &overrides };
     let case = source.case()?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(&case.meta.name));
+    if let Some(launched) = launched_ranks() {
+        return on_ranks(&case, &dir, resume, quiet, launched).map_err(|f| match f {
+            Failure::Error(e) => source.error(e),
+            exit => exit,
+        });
+    }
     let inject = nan_injection()?;
     let stop = interrupt::Stop::install().map_err(|source| Error::Io { path: "signal handlers".into(), source })?;
     let mut run = if resume { Run::resume(&case, &dir) } else { Run::create(&case, &dir) }.map_err(|e| source.error(e))?;

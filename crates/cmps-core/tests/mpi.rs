@@ -109,33 +109,35 @@ fn dam_break_on_two_and_three_ranks_matches_one_process() {
 fn dam_break_worker() {
     let mpi = Mpi::initialize().expect("MPI initialised once");
     let case = coarse_dam_break();
-    let mut run = Distributed::<2>::new(mpi, &case).unwrap();
-    let (_, owned) = run.ids();
-    let total = run.mpi().sum(&[owned.iter().filter(|o| **o).count() as u64])[0] as usize;
+    let mut simulation = Simulation::<2>::new(&case).unwrap();
+    let total = simulation.particles.len();
+    let mut run = Distributed::new(&mpi, &mut simulation).unwrap();
     let mut out = String::new();
     let mut line = |d: &cmps_core::analysis::diagnostics::Diagnostics| {
         out += &format!("{:?} {:?} {:?} {}\n", d.time, d.kinetic_energy, d.potential_energy, d.fluid_particles);
     };
-    line(run.simulation().diagnostics());
+    line(simulation.diagnostics());
     let mut counted = vec![0u64; total];
-    while run.simulation().time() < case.time.end {
-        let d = run.step().unwrap().clone();
+    while simulation.time() < case.time.end {
+        run.step(&mpi, &mut simulation);
+        let d = simulation.diagnostics().clone();
         line(&d);
         counted.fill(0);
         let (ids, owned) = run.ids();
         for (&id, _) in ids.iter().zip(owned).filter(|(_, o)| **o) {
             counted[id as usize] += 1;
         }
-        let copies = run.mpi().sum(&counted);
+        let copies = mpi.sum(&counted);
         if let Some(id) = copies.iter().position(|&c| c > 1) {
             panic!("step {}: particle {id} is owned by {} ranks", d.step, copies[id]);
         }
         let present = copies.iter().filter(|&&c| c == 1).count();
         assert_eq!(present, total - d.removed_particles, "step {}: particles owned by some rank", d.step);
     }
-    if let Some((particles, ids)) = run.gather() {
-        assert_eq!(ids, (0..total as u64).collect::<Vec<_>>(), "every particle gathered once");
-        for x in &particles.position {
+    run.gather(&mpi, &mut simulation);
+    if mpi.rank() == 0 {
+        assert_eq!(simulation.particles.len(), total, "every particle gathered once");
+        for x in &simulation.particles.position {
             out += &format!("{:?} {:?}\n", x[0], x[1]);
         }
         std::fs::write(std::env::var(RESULT).unwrap(), out).unwrap();

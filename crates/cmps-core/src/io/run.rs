@@ -42,7 +42,11 @@ pub struct Run {
 impl Run {
     /// Creates `dir` and its outputs (overwriting earlier ones) and writes the initial state.
     pub fn create(case: &Case, dir: &Path) -> Result<Self> {
-        let simulation = AnySimulation::new(case)?;
+        Self::create_from(AnySimulation::new(case)?, case, dir)
+    }
+
+    /// [`Self::create`] for `simulation`, the initial state of `case`.
+    pub fn create_from(simulation: AnySimulation, case: &Case, dir: &Path) -> Result<Self> {
         std::fs::create_dir_all(dir).map_err(|source| Error::Io { path: dir.display().to_string(), source })?;
         // A checkpoint of an earlier run in this directory no longer matches its outputs.
         let stale = dir.join(checkpoint::FILE_NAME);
@@ -85,12 +89,8 @@ impl Run {
     /// run that went on and was killed), so the files end up as an uninterrupted run's. `case`
     /// must be the checkpoint's, except for `time.end`.
     pub fn resume(case: &Case, dir: &Path) -> Result<Self> {
-        let path = dir.join(checkpoint::FILE_NAME);
-        let saved = checkpoint::read(&path)?;
-        saved.check_case(case, &path)?;
-        let mut simulation = AnySimulation::new(case)?;
-        let (time, step, next_frame) = (saved.time, saved.step_count, saved.next_frame);
-        simulation.restore(saved, &path)?;
+        let (simulation, next_frame) = Self::restored(case, dir)?;
+        let (time, step) = (simulation.time(), simulation.step_count());
         let case_path = dir.join("case.toml");
         std::fs::write(&case_path, case.to_toml()).map_err(|source| Error::Io { path: case_path.display().to_string(), source })?;
         let frames_path = dir.join("particles.vtkhdf");
@@ -134,6 +134,19 @@ impl Run {
         Ok(Self { simulation, dir: dir.to_path_buf(), frames, diagnostics, gauges, probes, breaking, runup, next_frame, next_checkpoint })
     }
 
+    /// The state saved in DIR/checkpoint.bin, and the time of the next frame it had: what
+    /// [`Self::resume`] continues from (and every rank of a run on several, which writes no
+    /// outputs but rank 0's).
+    pub fn restored(case: &Case, dir: &Path) -> Result<(AnySimulation, f64)> {
+        let path = dir.join(checkpoint::FILE_NAME);
+        let saved = checkpoint::read(&path)?;
+        saved.check_case(case, &path)?;
+        let mut simulation = AnySimulation::new(case)?;
+        let next_frame = saved.next_frame;
+        simulation.restore(saved, &path)?;
+        Ok((simulation, next_frame))
+    }
+
     /// Makes the outputs durable (fsync) and writes DIR/checkpoint.bin atomically; returns its
     /// path. The outputs go first, so a checkpoint never refers to rows that are not on disk.
     pub fn write_checkpoint(&mut self) -> Result<PathBuf> {
@@ -158,15 +171,21 @@ impl Run {
 
     /// Whether the simulated time has reached `time.end`.
     pub fn finished(&self) -> bool {
-        let end = self.simulation.case().time.end;
-        self.simulation.time() >= end * (1.0 - 1e-12)
+        self.simulation.finished()
     }
 
     /// One step, its diagnostics row, and a frame when one is due.
     /// A step that diverged still writes its row and a frame of the state that tripped the
     /// check, so the failure can be seen.
     pub fn step(&mut self) -> Result<Diagnostics> {
-        let row = match self.simulation.step() {
+        self.step_by(AnySimulation::step)
+    }
+
+    /// [`Self::step`] with the step taken by `advance`: on rank 0 of a run on several, the
+    /// distributed step that leaves every particle in the simulation
+    /// ([`crate::parallel::distributed::AnyDistributed::step`]).
+    pub fn step_by(&mut self, advance: impl FnOnce(&mut AnySimulation) -> Result<Diagnostics>) -> Result<Diagnostics> {
+        let row = match advance(&mut self.simulation) {
             Ok(row) => row,
             Err(e @ Error::Diverged { .. }) => {
                 self.diagnostics.write_row(&self.simulation.diagnostics().values())?;

@@ -29,10 +29,10 @@ use crate::parallel::decomposition::Decomposition;
 use crate::parallel::halo::{Owned, overwrite, record_len, records};
 use crate::parallel::mpi::Mpi;
 use crate::scheme::Simulation;
+use crate::scheme::any::AnySimulation;
 use crate::scheme::operators::Stencil;
 use crate::scheme::partners::Partners;
 use crate::scheme::ppe::{PressureSolver, SolveParams, SolveReport};
-use crate::setup::case::Case;
 
 /// The load imbalance (largest particle count over the mean, minus one) above which the ranks
 /// cut the domain again before a step: a tenth, a tenth of the run's time lost at most waiting
@@ -45,15 +45,18 @@ pub const REBALANCE_ABOVE: f64 = 0.1;
 /// plus the collision and shifting corrections, each a small part of a spacing).
 pub const HALO_MARGIN_SPACINGS: f64 = 1.0;
 
-/// A case running on the ranks of an MPI job.
+/// What one rank of a job knows of the split of a simulation among the ranks. The simulation
+/// itself stays the caller's ([`Simulation`] or [`AnySimulation`]), so that the single-process
+/// outputs can write it.
 pub struct Distributed<const D: usize> {
-    mpi: Mpi,
-    simulation: Simulation<D>,
     decomposition: Decomposition<D>,
     layout: Layout,
     /// Each wavemaker's wall particles by id (wall particles are never removed).
     moving: Vec<Vec<u64>>,
     rebalances: usize,
+    /// This rank's particles and halo while the simulation holds every particle of the run
+    /// ([`Self::gather`]).
+    stashed: Option<Particles<D>>,
 }
 
 /// Who is who among a rank's particles, and who refreshes whose copies.
@@ -70,15 +73,15 @@ struct Layout {
 }
 
 impl<const D: usize> Distributed<D> {
-    /// Builds `case` on every rank of `mpi`'s job and gives each rank its region.
-    pub fn new(mpi: Mpi, case: &Case) -> Result<Self> {
-        if mpi.size() > 1 && case.method.compressibility == 0.0 {
+    /// Splits `simulation`, the whole case on every rank (built, or restored from a checkpoint),
+    /// among the ranks of `mpi`'s job: the particles' global ids are their indices in it.
+    pub fn new(mpi: &Mpi, simulation: &mut Simulation<D>) -> Result<Self> {
+        if mpi.size() > 1 && simulation.case().method.compressibility == 0.0 {
             return Err(Error::case(
                 "method.compressibility",
                 "0 is not supported on several ranks (the regularisation of closed fluid regions works on one process); leave the default",
             ));
         }
-        let simulation = Simulation::<D>::new(case)?;
         let n = simulation.particles.len();
         let decomposition = Decomposition::balance_points(simulation.space(), simulation.cutoff(), mpi.size(), &simulation.particles.position)
             .map_err(|e| Error::case("domain", format!("cannot be cut for {} ranks: {e}", mpi.size())))?;
@@ -86,36 +89,36 @@ impl<const D: usize> Distributed<D> {
         let owned = simulation.particles.position.iter().map(|x| decomposition.owner(x) == rank).collect();
         let moving = simulation.wavemaker_particles().into_iter().map(|w| w.into_iter().map(|i| i as u64).collect()).collect();
         let layout = Layout { id: (0..n as u64).collect(), owned, sends: Vec::new(), receives: Vec::new() };
-        let mut distributed = Self { mpi, simulation, decomposition, layout, moving, rebalances: 0 };
-        distributed.localize()?;
+        let mut distributed = Self { decomposition, layout, moving, rebalances: 0, stashed: None };
+        distributed.localize(mpi, simulation)?;
         Ok(distributed)
     }
 
     /// The halo's reach beyond a rank's region: two neighbour radii (a stage may read a value
     /// that the same stage computed at a neighbour from its neighbours) and the margin for the
     /// step's motion ([`HALO_MARGIN_SPACINGS`]).
-    pub fn halo_width(&self) -> f64 {
-        2.0 * self.simulation.cutoff() + HALO_MARGIN_SPACINGS * self.simulation.spacing()
+    pub fn halo_width(simulation: &Simulation<D>) -> f64 {
+        2.0 * simulation.cutoff() + HALO_MARGIN_SPACINGS * simulation.spacing()
     }
 
-    /// Advances one time step on every rank; returns the diagnostics of the whole run.
-    pub fn step(&mut self) -> Result<&Diagnostics> {
-        self.localize()?;
-        let Self { mpi, simulation, layout, .. } = self;
+    /// Advances `simulation` one time step on every rank; its diagnostics are the whole run's.
+    ///
+    /// An error on one rank ends the whole job (MPI abort, exit status 1) after printing it: the
+    /// other ranks may be waiting in a collective of the step that the failing rank left.
+    pub fn step(&mut self, mpi: &Mpi, simulation: &mut Simulation<D>) {
+        if let Some(local) = self.stashed.take() {
+            simulation.particles = local;
+        }
+        if let Err(e) = self.localize(mpi, simulation) {
+            fail(mpi, &e);
+        }
         let threshold = if D == 3 { STRONG_THRESHOLD_3D } else { STRONG_THRESHOLD_2D };
-        let mut ranks = Ranks { mpi, layout, strong_threshold: threshold };
-        match simulation.step_with(&mut ranks) {
-            Ok(_) => Ok(simulation.diagnostics()),
-            Err(e) => Err(with_global_particle(e, &self.layout.id)),
+        let mut peers = Peers { mpi, layout: &mut self.layout, strong_threshold: threshold };
+        if let Err(e) = simulation.step_with(&mut peers) {
+            fail(mpi, &with_global_particle(e, &self.layout.id));
         }
     }
 
-    pub fn simulation(&self) -> &Simulation<D> {
-        &self.simulation
-    }
-    pub fn mpi(&self) -> &Mpi {
-        &self.mpi
-    }
     /// How often the ranks have cut the domain again.
     pub fn rebalances(&self) -> usize {
         self.rebalances
@@ -125,52 +128,43 @@ impl<const D: usize> Distributed<D> {
         (&self.layout.id, &self.layout.owned)
     }
 
-    /// Every particle of the run, on rank 0, in the one-process order (increasing id); `None`
-    /// on the other ranks. Every rank must call it.
-    pub fn gather(&self) -> Option<(Particles<D>, Vec<u64>)> {
-        let own: Vec<usize> = (0..self.layout.id.len()).filter(|&i| self.layout.owned[i]).collect();
-        let mut outgoing = vec![Vec::new(); self.mpi.size()];
-        outgoing[0] = records(&self.simulation.particles, &self.layout.id, &own);
-        let incoming = self.mpi.exchange(&outgoing);
-        if self.mpi.rank() != 0 {
-            return None;
+    /// Puts every particle of the run into `simulation` on rank 0, in the one-process order,
+    /// until the next step: the state the single-process outputs write. Every rank must call it.
+    pub fn gather(&mut self, mpi: &Mpi, simulation: &mut Simulation<D>) {
+        if self.stashed.is_some() {
+            return;
         }
-        let mut all = Owned::new(Particles::default(), Vec::new());
-        all.receive(&incoming);
-        Some((all.particles, all.id))
-    }
-
-    /// Calls `write` on rank 0 with the simulation holding every particle of the run in the
-    /// one-process order, for output through the single-process writers. Every rank must call it.
-    pub fn with_gathered<T>(&mut self, write: impl FnOnce(&Simulation<D>) -> T) -> Option<T> {
-        let (all, _) = self.gather()?;
-        let local = std::mem::replace(&mut self.simulation.particles, all);
-        let result = write(&self.simulation);
-        self.simulation.particles = local;
-        Some(result)
+        let own: Vec<usize> = (0..self.layout.id.len()).filter(|&i| self.layout.owned[i]).collect();
+        let mut outgoing = vec![Vec::new(); mpi.size()];
+        outgoing[0] = records(&simulation.particles, &self.layout.id, &own);
+        let incoming = mpi.exchange(&outgoing);
+        if mpi.rank() == 0 {
+            let mut all = Owned::new(Particles::default(), Vec::new());
+            all.receive(&incoming);
+            self.stashed = Some(std::mem::replace(&mut simulation.particles, all.particles));
+        }
     }
 
     /// Migration, rebalancing and the halo: the particles this rank holds for the next step.
-    fn localize(&mut self) -> Result<()> {
-        let rank = self.mpi.rank();
-        let mut particles = std::mem::take(&mut self.simulation.particles);
+    fn localize(&mut self, mpi: &Mpi, simulation: &mut Simulation<D>) -> Result<()> {
+        let rank = mpi.rank();
+        let mut particles = std::mem::take(&mut simulation.particles);
         particles.retain(&self.layout.owned);
         let ids = self.layout.id.iter().zip(&self.layout.owned).filter(|(_, owned)| **owned).map(|(id, _)| *id).collect();
         let mut owned = Owned::new(particles, ids);
-        self.migrate(&mut owned);
-        let mut counts = vec![0u64; self.mpi.size()];
+        self.migrate(mpi, &mut owned);
+        let mut counts = vec![0u64; mpi.size()];
         counts[rank] = owned.id.len() as u64;
-        if Decomposition::<D>::imbalance(&self.mpi.sum(&counts)) > REBALANCE_ABOVE {
-            self.decomposition = self
-                .mpi
-                .balance(self.simulation.space(), self.simulation.cutoff(), &owned.particles.position)
-                .map_err(|e| Error::case("domain", format!("cannot be cut again for {} ranks: {e}", self.mpi.size())))?;
-            self.migrate(&mut owned);
+        if Decomposition::<D>::imbalance(&mpi.sum(&counts)) > REBALANCE_ABOVE {
+            self.decomposition = mpi
+                .balance(simulation.space(), simulation.cutoff(), &owned.particles.position)
+                .map_err(|e| Error::case("domain", format!("cannot be cut again for {} ranks: {e}", mpi.size())))?;
+            self.migrate(mpi, &mut owned);
             self.rebalances += 1;
         }
-        let sends = owned.halo_sends(&self.decomposition, rank, self.halo_width());
+        let sends = owned.halo_sends(&self.decomposition, rank, Self::halo_width(simulation));
         let outgoing: Vec<Vec<f64>> = sends.iter().map(|s| records(&owned.particles, &owned.id, s)).collect();
-        let incoming = self.mpi.exchange(&outgoing);
+        let incoming = mpi.exchange(&outgoing);
         let local = owned.with_halo(&incoming);
         // The owned particles keep their order among the halo copies (both sorted by id).
         let owned_at: Vec<usize> = (0..local.id.len()).filter(|&i| local.owned[i]).collect();
@@ -179,16 +173,55 @@ impl<const D: usize> Distributed<D> {
         let receives = incoming.iter().map(|m| m.chunks_exact(len).map(|r| at(r[0].to_bits())).collect()).collect();
         let sends = sends.into_iter().map(|s| s.into_iter().map(|k| owned_at[k]).collect()).collect();
         let moving = self.moving.iter().map(|wall| (0..local.id.len()).filter(|&i| wall.binary_search(&local.id[i]).is_ok()).collect()).collect();
-        self.simulation.replace_particles(local.particles, moving);
+        simulation.replace_particles(local.particles, moving);
         self.layout = Layout { id: local.id, owned: local.owned, sends, receives };
         Ok(())
     }
 
     /// Sends the particles that left this rank's region to their owners.
-    fn migrate(&self, owned: &mut Owned<D>) {
-        let outgoing = owned.take_leaving(&self.decomposition, self.mpi.rank());
-        owned.receive(&self.mpi.exchange(&outgoing));
+    fn migrate(&self, mpi: &Mpi, owned: &mut Owned<D>) {
+        let outgoing = owned.take_leaving(&self.decomposition, mpi.rank());
+        owned.receive(&mpi.exchange(&outgoing));
     }
+}
+
+/// [`Distributed`] of a simulation of either dimension.
+pub enum AnyDistributed {
+    D2(Distributed<2>),
+    D3(Distributed<3>),
+}
+
+impl AnyDistributed {
+    /// [`Distributed::new`].
+    pub fn new(mpi: &Mpi, simulation: &mut AnySimulation) -> Result<Self> {
+        Ok(match simulation {
+            AnySimulation::D2(s) => Self::D2(Distributed::new(mpi, s)?),
+            AnySimulation::D3(s) => Self::D3(Distributed::new(mpi, s)?),
+        })
+    }
+
+    /// [`Distributed::step`] then [`Distributed::gather`]: the step's diagnostics, and on rank
+    /// 0 the simulation holding every particle, for the outputs ([`crate::io::Run::step_by`]).
+    pub fn step(&mut self, mpi: &Mpi, simulation: &mut AnySimulation) -> Diagnostics {
+        match (self, &mut *simulation) {
+            (Self::D2(d), AnySimulation::D2(s)) => {
+                d.step(mpi, s);
+                d.gather(mpi, s);
+            }
+            (Self::D3(d), AnySimulation::D3(s)) => {
+                d.step(mpi, s);
+                d.gather(mpi, s);
+            }
+            _ => panic!("the simulation split is not of the simulation's dimension"),
+        }
+        simulation.diagnostics().clone()
+    }
+}
+
+/// Prints `error` as this rank's and ends the job.
+fn fail(mpi: &Mpi, error: &Error) -> ! {
+    eprintln!("error: rank {} of {}: {error}", mpi.rank(), mpi.size());
+    mpi.abort(1)
 }
 
 /// BoomerAMG's strength threshold in 2D: hypre's default, for 2D Laplacians.
@@ -208,13 +241,13 @@ fn with_global_particle(error: Error, id: &[u64]) -> Error {
 }
 
 /// The other ranks, as the step of one rank sees them.
-struct Ranks<'a> {
+struct Peers<'a> {
     mpi: &'a Mpi,
     layout: &'a mut Layout,
     strong_threshold: f64,
 }
 
-impl Ranks<'_> {
+impl Peers<'_> {
     /// Replaces the halo copies' `values` by their owners'.
     fn refresh_values(&self, values: &mut [f64]) {
         let outgoing: Vec<Vec<f64>> = self.layout.sends.iter().map(|s| s.iter().map(|&i| values[i]).collect()).collect();
@@ -227,7 +260,7 @@ impl Ranks<'_> {
     }
 }
 
-impl<const D: usize> Partners<D> for Ranks<'_> {
+impl<const D: usize> Partners<D> for Peers<'_> {
     fn owned(&self) -> Option<&[bool]> {
         Some(&self.layout.owned)
     }

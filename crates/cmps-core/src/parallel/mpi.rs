@@ -75,6 +75,11 @@ impl Mpi {
             .collect()
     }
 
+    /// Ends every rank of the job with exit status `code`.
+    pub fn abort(&self, code: i32) -> ! {
+        self.world.abort(code)
+    }
+
     /// The communicator of every rank, for the distributed pressure solve.
     pub fn world(&self) -> &SimpleCommunicator {
         &self.world

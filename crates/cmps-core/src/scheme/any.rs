@@ -50,6 +50,11 @@ impl AnySimulation {
         each_dimension!(self, s => s.step().cloned())
     }
 
+    /// Whether the simulated time has reached `time.end`.
+    pub fn finished(&self) -> bool {
+        self.time() >= self.case().time.end * (1.0 - 1e-12)
+    }
+
     pub fn time(&self) -> f64 {
         each_dimension!(self, s => s.time())
     }
