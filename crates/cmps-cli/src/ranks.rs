@@ -1,8 +1,10 @@
 //! `mpirun -np N cmps run CASE`: the case on N MPI ranks (feature `mpi`, docs/scaling.md).
 //!
 //! Every rank builds the whole case, or restores it from DIR/checkpoint.bin, and keeps its share
-//! ([`AnyDistributed`]). After each step rank 0 gathers every particle and writes the outputs of
-//! a run on one process ([`Run::step_by`]): the same files, read by ParaView, `cmps render` and
+//! ([`AnyDistributed`]). After each step whose outputs read the particles (a frame, a checkpoint,
+//! gauges and probes, which are every step's) rank 0 gathers them all and writes the outputs of
+//! a run on one process ([`Run::step_by`]); the other rows need only the diagnostics, which are
+//! reduced over the ranks. The same files, read by ParaView, `cmps render` and
 //! Python unchanged, and a checkpoint that resumes on any number of ranks. Only rank 0 prints.
 //!
 //! A failure during the run (a diverged step, an output that cannot be written) ends the whole
@@ -70,7 +72,9 @@ pub fn run(case: &Case, dir: &Path, resume: bool, quiet: bool) -> Result<(), Fai
                 if run.finished() {
                     break;
                 }
-                match run.step_by(|simulation| Ok(split.step(&mpi, simulation))) {
+                // Rank 0 knows when the outputs read the particles; the others follow.
+                let schedule = run.schedule();
+                match run.step_by(|simulation| Ok(split.step(&mpi, simulation, |t| schedule.reads_particles_at(t)))) {
                     Ok(row) => {
                         unconverged.observe(&row, case, &progress);
                         progress.update(&row, first_step, started.elapsed());
@@ -86,7 +90,7 @@ pub fn run(case: &Case, dir: &Path, resume: bool, quiet: bool) -> Result<(), Fai
                 if simulation.finished() {
                     break;
                 }
-                split.step(&mpi, simulation);
+                split.step(&mpi, simulation, |_| false);
             }
             (None, None) => unreachable!("every rank holds a simulation"),
         }

@@ -202,18 +202,18 @@ impl Run {
         if let Some(probes) = &mut self.probes {
             probes.write_row(&probe_row(self.simulation.time(), self.simulation.probe_pressures()))?;
         }
-        let interval = self.simulation.case().output.interval;
-        if self.simulation.time() >= self.next_frame - FRAME_TIME_SLACK * interval || self.finished() {
+        let schedule = self.schedule();
+        if schedule.frame_due(self.simulation.time()) {
             self.simulation.write_frame(&mut self.frames)?;
             observe_breaking(&self.simulation, &mut self.breaking)?;
             observe_runup(&self.simulation, &mut self.runup)?;
-            while self.next_frame <= self.simulation.time() + FRAME_TIME_SLACK * interval {
-                self.next_frame += interval;
+            while self.next_frame <= self.simulation.time() + FRAME_TIME_SLACK * schedule.interval {
+                self.next_frame += schedule.interval;
             }
         }
         let every = self.simulation.case().output.checkpoint_interval;
         if let Some(next) = self.next_checkpoint
-            && self.simulation.time() >= next - FRAME_TIME_SLACK * every
+            && schedule.checkpoint_due(self.simulation.time())
         {
             self.write_checkpoint()?;
             self.next_checkpoint = Some(advance_past(next, self.simulation.time(), every));
@@ -221,9 +221,53 @@ impl Run {
         Ok(row)
     }
 
+    /// When the next outputs are due.
+    pub fn schedule(&self) -> Schedule {
+        let case = self.simulation.case();
+        Schedule {
+            next_frame: self.next_frame,
+            interval: case.output.interval,
+            next_checkpoint: self.next_checkpoint,
+            checkpoint_interval: case.output.checkpoint_interval,
+            end: case.time.end,
+            every_step: self.gauges.is_some() || self.probes.is_some(),
+        }
+    }
+
     /// Number of frames written so far.
     pub fn frame_count(&self) -> usize {
         self.frames.frame_count()
+    }
+}
+
+/// When a run's next outputs are due ([`Run::schedule`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Schedule {
+    next_frame: f64,
+    interval: f64,
+    next_checkpoint: Option<f64>,
+    checkpoint_interval: f64,
+    end: f64,
+    /// Gauges or probes: a row every step.
+    every_step: bool,
+}
+
+impl Schedule {
+    /// Whether a step that ends at `time` writes a frame.
+    fn frame_due(&self, time: f64) -> bool {
+        time >= self.next_frame - FRAME_TIME_SLACK * self.interval || time >= self.end * (1.0 - 1e-12)
+    }
+
+    /// Whether a step that ends at `time` writes a checkpoint.
+    fn checkpoint_due(&self, time: f64) -> bool {
+        self.next_checkpoint.is_some_and(|next| time >= next - FRAME_TIME_SLACK * self.checkpoint_interval)
+    }
+
+    /// Whether the outputs of a step that ends at `time` read the particles (a frame, a
+    /// checkpoint, gauges or probes) rather than the diagnostics alone: when a run on several
+    /// ranks must gather them.
+    pub fn reads_particles_at(&self, time: f64) -> bool {
+        self.every_step || self.frame_due(time) || self.checkpoint_due(time)
     }
 }
 

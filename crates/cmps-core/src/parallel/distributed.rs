@@ -200,21 +200,26 @@ impl AnyDistributed {
         })
     }
 
-    /// [`Distributed::step`] then [`Distributed::gather`]: the step's diagnostics, and on rank
-    /// 0 the simulation holding every particle, for the outputs ([`crate::io::Run::step_by`]).
-    pub fn step(&mut self, mpi: &Mpi, simulation: &mut AnySimulation) -> Diagnostics {
+    /// [`Distributed::step`], then [`Distributed::gather`] if `gather(t)` is true on any rank
+    /// at the step's new time t: on rank 0 the simulation then holds every particle, for the
+    /// outputs ([`crate::io::run::Run::step_by`]). Returns the step's diagnostics.
+    pub fn step(&mut self, mpi: &Mpi, simulation: &mut AnySimulation, gather: impl FnOnce(f64) -> bool) -> Diagnostics {
         match (self, &mut *simulation) {
-            (Self::D2(d), AnySimulation::D2(s)) => {
-                d.step(mpi, s);
-                d.gather(mpi, s);
-            }
-            (Self::D3(d), AnySimulation::D3(s)) => {
-                d.step(mpi, s);
-                d.gather(mpi, s);
-            }
+            (Self::D2(d), AnySimulation::D2(s)) => d.step_and_gather(mpi, s, gather),
+            (Self::D3(d), AnySimulation::D3(s)) => d.step_and_gather(mpi, s, gather),
             _ => panic!("the simulation split is not of the simulation's dimension"),
         }
         simulation.diagnostics().clone()
+    }
+}
+
+impl<const D: usize> Distributed<D> {
+    fn step_and_gather(&mut self, mpi: &Mpi, simulation: &mut Simulation<D>, gather: impl FnOnce(f64) -> bool) {
+        self.step(mpi, simulation);
+        let wanted = if gather(simulation.time()) { 1.0 } else { 0.0 };
+        if mpi.max(wanted) > 0.0 {
+            self.gather(mpi, simulation);
+        }
     }
 }
 
