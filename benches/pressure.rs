@@ -151,6 +151,8 @@ mod hypre {
             absolute_tolerance: case.solver.absolute_tolerance,
             max_iterations: case.solver.max_iterations,
             strong_threshold: 0.25,
+            // As the distributed step sets it (cmps-core, parallel::distributed::AGGRESSIVE_LEVELS).
+            aggressive_levels: 1,
         };
         for (start, initial) in [("cold", None), ("warm", Some(previous))] {
             let reset = |x: &mut Vec<f64>| match initial {

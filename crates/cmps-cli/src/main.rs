@@ -117,7 +117,10 @@ fn main() -> ExitCode {
             ExitCode::from(if e.is_input_error() { INPUT_ERROR } else { RUN_FAILED })
         }
         Err(Failure::Exit { code, message }) => {
-            eprintln!("{message}");
+            // Empty on the ranks of a job whose rank 0 reports the failure.
+            if !message.is_empty() {
+                eprintln!("{message}");
+            }
             ExitCode::from(code)
         }
     }

@@ -1,10 +1,11 @@
 //! `mpirun -np N cmps run` (feature `mpi`; `bash scripts/test.sh` runs it where Open MPI and
 //! hypre are installed): the outputs of runs across ranks against the run on one process, on
-//! the dam break interrupted on two ranks and resumed on three, and on the breaker case with its
-//! wavemaker across ranks.
+//! the dam break interrupted on two ranks and resumed on three, the breaker case with its
+//! wavemaker across ranks, and a solitary wave in a periodic channel, whose particles cross the
+//! periodic boundary between ranks.
 #![cfg(feature = "mpi")]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use cmps_core::io::{read_csv, read_frame, read_times};
@@ -90,6 +91,26 @@ fn differences(expected: &Path, actual: &Path, l0: f64) -> (f64, f64, f64) {
     (energy, position, time)
 }
 
+/// Asserts that the run on ranks in `ranks` matches the run on one process in `alone` within
+/// the tolerances, and prints by how much (`what`: which run).
+fn assert_as_one_process(what: &str, alone: &Path, ranks: &Path, l0: f64) {
+    let (energy, position, time) = differences(alone, ranks, l0);
+    println!("{what}: energy {energy:.3e}, position {position:.3e} l0, time {time:.3e} Δt");
+    assert!(time <= TIME_TOLERANCE, "{what}: times differ by {time:.3e} Δt");
+    assert!(energy <= ENERGY_TOLERANCE, "{what}: energies differ by {energy:.3e}");
+    assert!(position <= POSITION_TOLERANCE, "{what}: positions differ by {position:.3e} l0");
+}
+
+/// `case` run with `args` on one process and on `ranks` ranks, into `name`/alone and
+/// `name`/ranks.
+fn alone_and_on(ranks: usize, name: &str, case: &str, args: &[&str]) -> (PathBuf, PathBuf) {
+    let dir = temp_dir(name);
+    let (alone, on_ranks) = (dir.join("alone"), dir.join("ranks"));
+    cmps_run(1, case, &alone, args);
+    cmps_run(ranks, case, &on_ranks, args);
+    (alone, on_ranks)
+}
+
 #[test]
 fn a_dam_break_checkpointed_on_two_ranks_resumes_on_three_as_one_process_runs() {
     let dir = temp_dir("mpi_resume");
@@ -100,29 +121,25 @@ fn a_dam_break_checkpointed_on_two_ranks_resumes_on_three_as_one_process_runs() 
     let ranks = dir.join("ranks");
     cmps_run(2, case, &ranks, &[&common[..], &["--end", "0.1"]].concat());
     cmps_run(3, case, &ranks, &[&common[..], &["--end", "0.3", "--resume"]].concat());
-    let (energy, position, time) = differences(&alone, &ranks, 0.01);
-    println!("dam break, 2 ranks then 3: energy {energy:.3e}, position {position:.3e} l0, time {time:.3e} Δt");
-    assert!(time <= TIME_TOLERANCE, "times differ by {time:.3e} Δt");
-    assert!(energy <= ENERGY_TOLERANCE, "energies differ by {energy:.3e}");
-    assert!(position <= POSITION_TOLERANCE, "positions differ by {position:.3e} l0");
+    assert_as_one_process("dam break, 2 ranks then 3", &alone, &ranks, 0.01);
 }
 
 #[test]
 fn the_breaker_case_with_its_wavemaker_on_two_ranks_runs_as_on_one_process() {
-    let dir = temp_dir("mpi_breaker");
-    let case = "cases/solitary_plunging_030.toml";
     // At this coarse spacing the walls' dummy layers reach below the case's domain.
     let args = ["--set", "particles.spacing=0.03", "--set", "domain.min=[-0.6, -0.2]", "--end", "0.6"];
-    let alone = dir.join("alone");
-    cmps_run(1, case, &alone, &args);
-    let ranks = dir.join("ranks");
-    cmps_run(2, case, &ranks, &args);
-    let (energy, position, time) = differences(&alone, &ranks, 0.03);
-    println!("breaker, 2 ranks: energy {energy:.3e}, position {position:.3e} l0, time {time:.3e} Δt");
-    assert!(time <= TIME_TOLERANCE, "times differ by {time:.3e} Δt");
-    assert!(energy <= ENERGY_TOLERANCE, "energies differ by {energy:.3e}");
-    assert!(position <= POSITION_TOLERANCE, "positions differ by {position:.3e} l0");
+    let (alone, ranks) = alone_and_on(2, "mpi_breaker", "cases/solitary_plunging_030.toml", &args);
+    assert_as_one_process("breaker, 2 ranks", &alone, &ranks, 0.03);
     let (columns, rows) = read_csv(&ranks.join("gauges.csv")).unwrap();
-    assert_eq!(read_csv(&alone.join("gauges.csv")).unwrap().0, columns, "gauges.csv of the run on ranks");
-    assert_eq!(rows.len(), read_csv(&alone.join("gauges.csv")).unwrap().1.len(), "a gauge row per step");
+    let (expected_columns, expected_rows) = read_csv(&alone.join("gauges.csv")).unwrap();
+    assert_eq!(columns, expected_columns, "gauges.csv of the run on ranks");
+    assert_eq!(rows.len(), expected_rows.len(), "a gauge row per step");
+}
+
+#[test]
+fn a_solitary_wave_in_a_periodic_channel_on_three_ranks_runs_as_on_one_process() {
+    // At this coarse spacing the bed's dummy layers reach below the case's domain.
+    let args = ["--set", "particles.spacing=0.04", "--set", "domain.min=[0.0, -0.2]", "--end", "0.5"];
+    let (alone, ranks) = alone_and_on(3, "mpi_periodic", "cases/solitary_periodic.toml", &args);
+    assert_as_one_process("periodic channel, 3 ranks", &alone, &ranks, 0.04);
 }

@@ -63,6 +63,7 @@ unsafe extern "C" {
     pub fn HYPRE_BoomerAMGSetNumSweeps(solver: Handle, num_sweeps: Int) -> Int;
     pub fn HYPRE_BoomerAMGSetStrongThreshold(solver: Handle, strong_threshold: f64) -> Int;
     pub fn HYPRE_BoomerAMGSetPrintLevel(solver: Handle, print_level: Int) -> Int;
+    pub fn HYPRE_BoomerAMGSetAggNumLevels(solver: Handle, agg_num_levels: Int) -> Int;
     pub fn HYPRE_BoomerAMGSetup(solver: Handle, a: Handle, b: Handle, x: Handle) -> Int;
     pub fn HYPRE_BoomerAMGSolve(solver: Handle, a: Handle, b: Handle, x: Handle) -> Int;
     pub fn HYPRE_BoomerAMGDestroy(solver: Handle) -> Int;

@@ -32,6 +32,11 @@ pub struct Options {
     /// BoomerAMG's strength threshold: 0.25 is hypre's default (2D Laplacians); 0.5 is what its
     /// documentation suggests in 3D.
     pub strong_threshold: f64,
+    /// Levels coarsened aggressively (BoomerAMG's `AggNumLevels`; 0: none). On two ranks of the
+    /// 2D dam break one level cuts the step's wall time to 0.64–0.73 of none's, at twice the CG
+    /// iterations: the set-up, not the cycle, is the larger cost of a solve warm-started each
+    /// step (docs/scaling.md).
+    pub aggressive_levels: usize,
 }
 
 /// What the solve did.
@@ -161,6 +166,8 @@ pub fn solve(comm: &SimpleCommunicator, rows: &Rows, b: &[f64], x: &mut [f64], o
         check("HYPRE_BoomerAMGSetNumSweeps", ffi::HYPRE_BoomerAMGSetNumSweeps(amg.handle, 1))?;
         check("HYPRE_BoomerAMGSetStrongThreshold", ffi::HYPRE_BoomerAMGSetStrongThreshold(amg.handle, options.strong_threshold))?;
         check("HYPRE_BoomerAMGSetPrintLevel", ffi::HYPRE_BoomerAMGSetPrintLevel(amg.handle, 0))?;
+        let aggressive = index("aggressive_levels", options.aggressive_levels)?;
+        check("HYPRE_BoomerAMGSetAggNumLevels", ffi::HYPRE_BoomerAMGSetAggNumLevels(amg.handle, aggressive))?;
     }
     let pcg = {
         let mut handle = ptr::null_mut();

@@ -106,7 +106,7 @@ fn worker() {
     let b: Vec<f64> = (first..end).map(b_of).collect();
     let norm_b = (0..total).map(|r| b_of(r).powi(2)).sum::<f64>().sqrt();
     let lambda_min = 8.0 * (std::f64::consts::PI / (2.0 * (M as f64 + 1.0))).sin().powi(2);
-    let options = Options { tolerance: TOLERANCE, absolute_tolerance: 0.0, max_iterations: 500, strong_threshold: 0.25 };
+    let options = Options { tolerance: TOLERANCE, absolute_tolerance: 0.0, max_iterations: 500, strong_threshold: 0.25, aggressive_levels: 0 };
 
     let mut x = vec![0.0; end - first];
     let report = solve(&world, &rows, &b, &mut x, &options).expect("hypre solve");

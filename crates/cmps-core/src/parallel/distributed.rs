@@ -45,6 +45,11 @@ pub const REBALANCE_ABOVE: f64 = 0.1;
 /// plus the collision and shifting corrections, each a small part of a spacing).
 pub const HALO_MARGIN_SPACINGS: f64 = 1.0;
 
+/// The largest `time.courant` on several ranks: a particle then moves at most 0.4 of a spacing
+/// in the predictor, and an owned and a halo particle together stay within the halo's margin of
+/// one spacing with a fifth of it left for the collision and shifting corrections.
+pub const MAX_COURANT: f64 = 0.4;
+
 /// What one rank of a job knows of the split of a simulation among the ranks. The simulation
 /// itself stays the caller's ([`Simulation`] or [`AnySimulation`]), so that the single-process
 /// outputs can write it.
@@ -80,6 +85,13 @@ impl<const D: usize> Distributed<D> {
             return Err(Error::case(
                 "method.compressibility",
                 "0 is not supported on several ranks (the regularisation of closed fluid regions works on one process); leave the default",
+            ));
+        }
+        let courant = simulation.case().time.courant;
+        if mpi.size() > 1 && courant > MAX_COURANT {
+            return Err(Error::case(
+                "time.courant",
+                format!("is {courant}; on several ranks at most {MAX_COURANT}, so that a particle moves less than the halo's margin in a step"),
             ));
         }
         let n = simulation.particles.len();
@@ -229,6 +241,11 @@ fn fail(mpi: &Mpi, error: &Error) -> ! {
     mpi.abort(1)
 }
 
+/// BoomerAMG's levels of aggressive coarsening: one. Measured on the dam break of
+/// `cases/dam_break_2d.toml` at l0 = 0.002 m on two ranks, 290 steps, in two alternated pairs of
+/// runs: 13.5 CG iterations a step instead of 6.6, and 0.65 and 0.64 times the step's wall time.
+pub const AGGRESSIVE_LEVELS: usize = 1;
+
 /// BoomerAMG's strength threshold in 2D: hypre's default, for 2D Laplacians.
 const STRONG_THRESHOLD_2D: f64 = 0.25;
 /// … and in 3D, where hypre's documentation recommends 0.5.
@@ -336,6 +353,7 @@ impl<const D: usize> Partners<D> for Peers<'_> {
                 absolute_tolerance: params.absolute_tolerance,
                 max_iterations: params.max_iterations,
                 strong_threshold: self.strong_threshold,
+                aggressive_levels: AGGRESSIVE_LEVELS,
             };
             let system = Rows { first, row_start: &rows.row_start, columns: &rows.columns, values: &rows.values };
             match cmps_hypre::solve(self.mpi.world(), &system, &b, &mut x, &options) {
