@@ -15,18 +15,19 @@ use cmps_test_support::cmps;
 /// The relative difference of the kinetic and potential energies of diagnostics.csv at any
 /// step, a run on ranks against one process. The runs differ only in the pressure solver
 /// (hypre's BoomerAMG against cmps's own, both to the case's relative residual); measured
-/// 7.1e-8 (dam break, 2 ranks then 3) and 2.8e-7 (breaker, 2 ranks), with a margin of ten.
+/// 1.5e-8 (dam break, 2 ranks then 3), 1.6e-7 (breaker, 2 ranks) and 1.9e-9 (periodic channel,
+/// 3 ranks), with a margin of nineteen.
 const ENERGY_TOLERANCE: f64 = 3e-6;
 /// The difference of a row's or frame's time, in time steps. A run that stops at a checkpoint
 /// (`--end`) ends on a step clipped by round-off (t = 0.1 s instead of 0.10000000000000007 s),
 /// and Δt follows the largest speed, which the solvers give differently in the last digits.
-/// Measured 2.1e-6 (dam break) and 0 (the breaker's Δt stays at `time.dt_max`), with a margin of
-/// fifty.
-const TIME_TOLERANCE: f64 = 1e-4;
+/// Measured 5.3e-7 (dam break) and 0 (the breaker's and the channel's Δt stay at
+/// `time.dt_max`), with a margin of nineteen.
+const TIME_TOLERANCE: f64 = 1e-5;
 /// The largest distance between a particle of the last frame on ranks and the same particle on
-/// one process, in particle spacings: measured 6.1e-6 (dam break) and 4.9e-6 (breaker), with a
-/// margin of fifteen.
-const POSITION_TOLERANCE: f64 = 1e-4;
+/// one process, in particle spacings: measured 1.8e-6 (dam break), 2.8e-6 (breaker) and 4.7e-8
+/// (channel), with a margin of eighteen.
+const POSITION_TOLERANCE: f64 = 5e-5;
 
 /// `cmps run CASE --out OUT --quiet ARGS…` on `ranks` MPI ranks (oversubscribed on this
 /// machine's cores), or on one process without mpirun.

@@ -41,75 +41,94 @@ fn halo_and_migration_across_two_and_three_ranks_match_one_process() {
     }
 }
 
-/// The dam break of `cases/dam_break_2d.toml` at a coarse spacing (459 fluid particles), over
-/// its first 0.3 s: the column collapses and its front runs most of the way to the far wall.
-fn coarse_dam_break() -> Case {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../cases/dam_break_2d.toml")).unwrap();
-    let overrides = [("particles.spacing", "0.01"), ("time.end", "0.3")].map(|(k, v)| (k.to_string(), v.to_string()));
+/// The cases of the step's test, coarse: the dam break of `cases/dam_break_2d.toml` (406 fluid
+/// particles) over its first 0.3 s, where the column collapses and its front runs most of the way
+/// to the far wall; and the breaker `cases/solitary_plunging_030.toml` (2 250 fluid particles)
+/// over 0.6 s, its piston wavemaker pushing the solitary wave out (the walls' dummy layers need
+/// the deeper domain at this spacing).
+const CASES: [(&str, &[(&str, &str)]); 2] = [
+    ("dam_break_2d", &[("particles.spacing", "0.01"), ("time.end", "0.3")]),
+    ("solitary_plunging_030", &[("particles.spacing", "0.03"), ("domain.min", "[-0.6, -0.2]"), ("time.end", "0.6")]),
+];
+
+fn coarse(name: &str) -> Case {
+    let (_, overrides) = CASES.iter().find(|(n, _)| *n == name).expect("a case of CASES");
+    let text = std::fs::read_to_string(format!("{}/../../cases/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let overrides: Vec<(String, String)> = overrides.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
     Case::from_toml_str_with_overrides(&text, &overrides).unwrap()
 }
 
-/// Where the worker of the dam-break test writes what rank 0 gathered.
+/// Where the worker of the step's test writes what rank 0 gathered, and which case it runs.
 const RESULT: &str = "CMPS_MPI_RESULT";
+const CASE: &str = "CMPS_MPI_CASE";
 
 /// The largest distance [spacings] between a particle on several ranks and the same particle
-/// of the one-process run after 0.3 s of the dam break. The runs differ only in the pressure
-/// solver (hypre's BoomerAMG against cmps's own), both converged to a relative residual of
-/// 1e-9; measured 6.2e-6 (2 ranks) and 6.5e-6 (3 ranks), with a margin of fifteen.
+/// of the one-process run at the end. The runs differ only in the pressure solver (hypre's
+/// BoomerAMG against cmps's own), both converged to a relative residual of 1e-9; measured
+/// (dam break, breaker) 1.8e-6, 2.8e-6 on 2 ranks and 7.2e-6, 2.2e-6 on 3, with a margin of
+/// fourteen.
 const POSITION_TOLERANCE: f64 = 1e-4;
 /// The difference of t at any step, in time steps (Δt follows the largest speed): measured
-/// 3.9e-6 and 4.1e-6, with a margin of twenty-five.
+/// 1.3e-6, 0 (the breaker's Δt is `time.dt_max`) and 4.2e-6, 0, with a margin of twenty-four.
 const TIME_TOLERANCE: f64 = 1e-4;
-/// The relative difference of the kinetic and potential energies at any step: measured 7.0e-8
-/// and 7.5e-8, with a margin of thirteen.
+/// The relative difference of the kinetic and potential energies at any step: measured 1.7e-8,
+/// 1.6e-7 and 7.0e-8, 1.3e-7, with a margin of six.
 const ENERGY_TOLERANCE: f64 = 1e-6;
 
 #[test]
-fn dam_break_on_two_and_three_ranks_matches_one_process() {
+fn the_dam_break_and_the_breaker_on_two_and_three_ranks_match_one_process() {
     if std::env::var_os(WORKER).is_some() {
-        return dam_break_worker();
+        return step_worker(&coarse(&std::env::var(CASE).unwrap()));
     }
-    let mut alone = Simulation::<2>::new(&coarse_dam_break()).unwrap();
-    let mut expected = vec![alone.diagnostics().clone()];
-    while alone.time() < alone.case().time.end {
-        expected.push(alone.step().unwrap().clone());
-    }
-    for ranks in [2, 3] {
-        let path = std::env::temp_dir().join(format!("cmps-mpi-dam-break-{ranks}-{}", std::process::id()));
-        let (status, _) = job_with("dam_break_on_two_and_three_ranks_matches_one_process", ranks, &[(RESULT, path.to_str().unwrap())]);
-        assert!(status.success(), "the {ranks}-rank job failed: {status}");
-        let text = std::fs::read_to_string(&path).unwrap();
-        let _ = std::fs::remove_file(&path);
-        let mut lines = text.lines();
-        let mut worst_energy = 0.0f64;
-        let mut worst_time = 0.0f64;
-        for (step, e) in expected.iter().enumerate() {
-            let numbers: Vec<f64> = lines.next().expect("a line per step").split(' ').map(|x| x.parse().unwrap()).collect();
-            let [time, kinetic, potential, fluid] = numbers[..] else { panic!("step {step}: {numbers:?}") };
-            assert_eq!(fluid as usize, e.fluid_particles, "{ranks} ranks, step {step}: fluid particles");
-            worst_time = worst_time.max((time - e.time).abs() / e.dt.max(f64::MIN_POSITIVE));
-            let relative = |x: f64, reference: f64| (x - reference).abs() / reference.abs().max(f64::MIN_POSITIVE);
-            worst_energy = worst_energy.max(relative(kinetic, e.kinetic_energy).max(relative(potential, e.potential_energy)));
+    for (name, _) in CASES {
+        let mut alone = Simulation::<2>::new(&coarse(name)).unwrap();
+        let mut expected = vec![alone.diagnostics().clone()];
+        while alone.time() < alone.case().time.end {
+            expected.push(alone.step().unwrap().clone());
         }
-        let l0 = alone.spacing();
-        let mut worst_position = 0.0f64;
-        for (i, line) in lines.enumerate() {
-            let x: Vec<f64> = line.split(' ').map(|x| x.parse().unwrap()).collect();
-            worst_position = worst_position.max((alone.particles.position[i] - Vector::<2>::new(x[0], x[1])).norm() / l0);
+        for ranks in [2, 3] {
+            compare_with_ranks(name, ranks, &alone, &expected);
         }
-        println!("{ranks} ranks: largest differences: energy {worst_energy:.3e}, time {worst_time:.3e} Δt, position {worst_position:.3e} l0");
-        assert!(worst_time <= TIME_TOLERANCE, "{ranks} ranks: times differ by {worst_time:.3e} Δt");
-        assert!(worst_energy <= ENERGY_TOLERANCE, "{ranks} ranks: energies differ by {worst_energy:.3e}");
-        assert!(worst_position <= POSITION_TOLERANCE, "{ranks} ranks: positions differ by {worst_position:.3e} l0");
     }
 }
 
-/// A rank of the dam-break job: the run, with every particle counted across the ranks at every
+/// The `ranks`-rank job of case `name` against the one-process run `alone` with its
+/// diagnostics `expected` (one per step, the initial state first).
+fn compare_with_ranks(name: &str, ranks: usize, alone: &Simulation<2>, expected: &[cmps_core::analysis::diagnostics::Diagnostics]) {
+    let path = std::env::temp_dir().join(format!("cmps-mpi-{name}-{ranks}-{}", std::process::id()));
+    let test = "the_dam_break_and_the_breaker_on_two_and_three_ranks_match_one_process";
+    let (status, _) = job_with(test, ranks, &[(RESULT, path.to_str().unwrap()), (CASE, name)]);
+    assert!(status.success(), "the {ranks}-rank job of {name} failed: {status}");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let _ = std::fs::remove_file(&path);
+    let mut lines = text.lines();
+    let mut worst_energy = 0.0f64;
+    let mut worst_time = 0.0f64;
+    for (step, e) in expected.iter().enumerate() {
+        let numbers: Vec<f64> = lines.next().expect("a line per step").split(' ').map(|x| x.parse().unwrap()).collect();
+        let [time, kinetic, potential, fluid] = numbers[..] else { panic!("step {step}: {numbers:?}") };
+        assert_eq!(fluid as usize, e.fluid_particles, "{name}, {ranks} ranks, step {step}: fluid particles");
+        worst_time = worst_time.max((time - e.time).abs() / e.dt.max(f64::MIN_POSITIVE));
+        let relative = |x: f64, reference: f64| (x - reference).abs() / reference.abs().max(f64::MIN_POSITIVE);
+        worst_energy = worst_energy.max(relative(kinetic, e.kinetic_energy).max(relative(potential, e.potential_energy)));
+    }
+    let l0 = alone.spacing();
+    let mut worst_position = 0.0f64;
+    for (i, line) in lines.enumerate() {
+        let x: Vec<f64> = line.split(' ').map(|x| x.parse().unwrap()).collect();
+        worst_position = worst_position.max((alone.particles.position[i] - Vector::<2>::new(x[0], x[1])).norm() / l0);
+    }
+    println!("{name}, {ranks} ranks: largest differences: energy {worst_energy:.3e}, time {worst_time:.3e} Δt, position {worst_position:.3e} l0");
+    assert!(worst_time <= TIME_TOLERANCE, "{name}, {ranks} ranks: times differ by {worst_time:.3e} Δt");
+    assert!(worst_energy <= ENERGY_TOLERANCE, "{name}, {ranks} ranks: energies differ by {worst_energy:.3e}");
+    assert!(worst_position <= POSITION_TOLERANCE, "{name}, {ranks} ranks: positions differ by {worst_position:.3e} l0");
+}
+
+/// A rank of the step's job: the run, with every particle counted across the ranks at every
 /// step; rank 0 writes each step's time, energies and fluid count, then the final positions.
-fn dam_break_worker() {
+fn step_worker(case: &Case) {
     let mpi = Mpi::initialize().expect("MPI initialised once");
-    let case = coarse_dam_break();
-    let mut simulation = Simulation::<2>::new(&case).unwrap();
+    let mut simulation = Simulation::<2>::new(case).unwrap();
     let total = simulation.particles.len();
     let mut run = Distributed::new(&mpi, &mut simulation).unwrap();
     let mut out = String::new();
