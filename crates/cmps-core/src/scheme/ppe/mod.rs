@@ -143,10 +143,17 @@ impl PressureSolver {
         let m = self.particle_of.len();
         assert!(m < u32::MAX as usize, "{m} pressure unknowns do not fit the matrix's 32-bit row indices");
         let Self { row_of, particle_of, matrix, .. } = self;
-        // Slot of column c: the neighbours of its particle, plus the diagonal.
-        matrix.reset(particle_of.iter().map(|&i| stencil.neighbours.of(i).len() + 1));
+        // Slot of column c: the neighbours of its particle, plus the diagonal. On several ranks
+        // only the columns of the particles this process owns are handed on
+        // ([`Self::numbered_rows`]): a halo copy's column is a unit diagonal.
+        matrix.reset(particle_of.iter().map(|&i| if stencil.counts(i) { stencil.neighbours.of(i).len() + 1 } else { 1 }));
         matrix.fill_columns(|c, rows, values| {
             let i = particle_of[c];
+            if !stencil.counts(i) {
+                rows[0] = c as u32;
+                values[0] = 1.0;
+                return matrix::finish_column(c, rows, values, 1, true);
+            }
             let mut diagonal = compressibility_term;
             let mut touches_surface = false;
             let mut k = 0;
