@@ -388,18 +388,24 @@ fn run(path: &Path, out: Option<PathBuf>, end: Option<f64>, overrides: &[String]
         unconverged.observe(&row, &case, &progress);
         progress.update(&row, first_step, started.elapsed());
     }
+    finish_run(&run, &progress, &unconverged, started, "");
+    Ok(())
+}
+
+/// The end of a run's log: the unconverged solves, and the line that says what was done
+/// (`on` says where, " on 3 ranks", or nothing).
+fn finish_run(run: &Run, progress: &Progress, unconverged: &Unconverged, started: Instant, on: &str) {
     progress.finish();
-    unconverged.summary(&progress);
+    unconverged.summary(progress);
     let d = run.simulation.diagnostics();
     progress.log(&format!(
-        "done: t = {:.4} s in {} steps, {:.1} s wall, {} frames, {} particles removed",
+        "done: t = {:.4} s in {} steps{on}, {:.1} s wall, {} frames, {} particles removed",
         d.time,
         d.step,
         started.elapsed().as_secs_f64(),
         run.frame_count(),
         d.removed_particles
     ));
-    Ok(())
 }
 
 /// This command line with `--resume` (and the output directory made explicit).

@@ -22,13 +22,15 @@ use cmps_core::scheme::any::AnySimulation;
 use cmps_core::setup::case::Case;
 use cmps_core::Error;
 
-use crate::{Failure, Progress, RUN_FAILED, Unconverged};
+use crate::{Failure, Progress, RUN_FAILED, Unconverged, finish_run};
 
 pub fn run(case: &Case, dir: &Path, resume: bool, quiet: bool) -> Result<(), Failure> {
     let Some(mpi) = Mpi::initialize() else {
         return Err(Failure::Exit { code: RUN_FAILED, message: "error: MPI was initialised twice".into() });
     };
     let rank = mpi.rank();
+    // An error every rank has is reported by rank 0; the others exit with the status alone.
+    let failure = |e: Error| if rank == 0 { Failure::Error(e) } else { Failure::Exit { code: RUN_FAILED, message: String::new() } };
     // Rank 0 holds the outputs with its simulation; the others the simulation alone.
     let setup: Result<(Option<Run>, Option<AnySimulation>), Error> = if rank == 0 {
         if resume { Run::resume(case, dir) } else { Run::create(case, dir) }.map(|run| (Some(run), None))
@@ -42,7 +44,7 @@ pub fn run(case: &Case, dir: &Path, resume: bool, quiet: bool) -> Result<(), Fai
     let (mut run, mut alone) = match setup {
         Ok(_) if failed => return Err(Failure::Exit { code: RUN_FAILED, message: String::new() }),
         Ok(parts) => parts,
-        Err(e) => return Err(if rank == 0 { Failure::Error(e) } else { Failure::Exit { code: RUN_FAILED, message: String::new() } }),
+        Err(e) => return Err(failure(e)),
     };
     let simulation = match (&mut run, &mut alone) {
         (Some(run), _) => &mut run.simulation,
@@ -63,7 +65,7 @@ pub fn run(case: &Case, dir: &Path, resume: bool, quiet: bool) -> Result<(), Fai
         dir.display()
     ));
     // The split is decided from the case, the same on every rank: its errors are every rank's.
-    let mut split = AnyDistributed::new(&mpi, simulation).map_err(|e| if rank == 0 { Failure::Error(e) } else { Failure::Exit { code: RUN_FAILED, message: String::new() } })?;
+    let mut split = AnyDistributed::new(&mpi, simulation).map_err(failure)?;
     let started = Instant::now();
     let mut unconverged = Unconverged::default();
     loop {
@@ -96,18 +98,7 @@ pub fn run(case: &Case, dir: &Path, resume: bool, quiet: bool) -> Result<(), Fai
         }
     }
     if let Some(run) = &run {
-        progress.finish();
-        unconverged.summary(&progress);
-        let d = run.simulation.diagnostics();
-        progress.log(&format!(
-            "done: t = {:.4} s in {} steps on {} ranks, {:.1} s wall, {} frames, {} particles removed",
-            d.time,
-            d.step,
-            mpi.size(),
-            started.elapsed().as_secs_f64(),
-            run.frame_count(),
-            d.removed_particles
-        ));
+        finish_run(run, &progress, &unconverged, started, &format!(" on {} ranks", mpi.size()));
     }
     Ok(())
 }
