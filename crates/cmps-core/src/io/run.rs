@@ -42,11 +42,7 @@ pub struct Run {
 impl Run {
     /// Creates `dir` and its outputs (overwriting earlier ones) and writes the initial state.
     pub fn create(case: &Case, dir: &Path) -> Result<Self> {
-        Self::create_from(AnySimulation::new(case)?, case, dir)
-    }
-
-    /// [`Self::create`] for `simulation`, the initial state of `case`.
-    pub fn create_from(simulation: AnySimulation, case: &Case, dir: &Path) -> Result<Self> {
+        let simulation = AnySimulation::new(case)?;
         std::fs::create_dir_all(dir).map_err(|source| Error::Io { path: dir.display().to_string(), source })?;
         // A checkpoint of an earlier run in this directory no longer matches its outputs.
         let stale = dir.join(checkpoint::FILE_NAME);

@@ -87,6 +87,7 @@ pub fn sources<const D: usize>() -> Vec<Entry<dyn PpeSource<D>>> {
         Entry::of::<HigherOrderSource, D>(|o| Box::new(o)),
         Entry::of::<super::operators::mixed_source::MixedSource, D>(|o| Box::new(o)),
         Entry::of::<ErrorCompensatingSource, D>(|o| Box::new(o)),
+        Entry::of::<super::operators::DivergenceSource, D>(|o| Box::new(o)),
     ]
 }
 

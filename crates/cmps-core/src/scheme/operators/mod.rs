@@ -10,6 +10,7 @@
 pub mod cmps;
 pub mod collision;
 pub mod corrected;
+pub mod divergence_source;
 pub mod dynamic_stabilisation;
 pub mod error_compensating_source;
 pub mod higher_order_source;
@@ -35,6 +36,7 @@ use crate::model::weight::{w, LaplacianWeight, LatticeReference};
 pub use cmps::Cmps;
 pub use collision::{CollisionGuard, NoCollision};
 pub use corrected::Corrected;
+pub use divergence_source::DivergenceSource;
 pub use dynamic_stabilisation::DynamicStabilisation;
 pub use error_compensating_source::ErrorCompensatingSource;
 pub use higher_order_source::HigherOrderSource;

@@ -370,7 +370,9 @@ pub struct Method {
     pub viscosity: String,
     /// The source of the PPE: "standard", γ(ρ/Δt²)(n* − n0)/n0 (the MPS textbook), or
     /// "higher-order" (HS, Khayyer & Gotoh 2009: the rate of change of n), or "mixed" (HS plus
-    /// `mixed_relaxation` × the standard source). Default "standard".
+    /// `mixed_relaxation` × the standard source), or "error-compensating" (ECS), or
+    /// "divergence" (−(ρ/Δt)∇·u* with the gradient's adjoint divergence, plus the number
+    /// density relaxed over `divergence_relaxation_time` [s], 0 for none). Default "standard".
     #[serde(default = "default_source")]
     pub source: String,
     /// The stage after the predictor for particles that come too close: "guard" (the MPS
