@@ -9,7 +9,7 @@ use cmps_core::setup::case::{Case, Preconditioner};
 use cmps_core::model::neighbour::{CellGrid, NeighbourList};
 use cmps_core::scheme::operators::{self, Stencil};
 use cmps_core::model::particles::Kind;
-use cmps_core::scheme::ppe::{PressureSolver, SolveParams};
+use cmps_core::scheme::ppe::{Ppe, PressureSolver, SolveParams};
 use cmps_core::scheme::Simulation;
 
 struct Counting;
@@ -78,7 +78,7 @@ fn pressure_solve_and_neighbour_search_reuse_their_storage() {
                     let stencil = Stencil { position: &p.position, kind: &p.kind, neighbours: &neighbours, space, owned: None };
                     operators::number_density(&stencil, references.number_density.r_e, &mut n_star);
                     pressure.copy_from_slice(&p.pressure);
-                    let report = solver.solve(&stencil, &free_surface, &source, &cmps_core::model::weight::LaplacianWeight::standard::<2>(&references.laplacian), 1.0, &params, &mut pressure);
+                    let report = solver.solve(&Ppe { stencil: &stencil, free_surface: &free_surface, source: &source, laplacian: &cmps_core::model::weight::LaplacianWeight::standard::<2>(&references.laplacian), compressibility_term: 1.0 }, &params, &mut pressure);
                     assert!(report.converged, "{report:?}");
                 };
                 round(); // grows the buffers

@@ -251,7 +251,7 @@ pub struct Schedule {
 impl Schedule {
     /// Whether a step that ends at `time` writes a frame.
     fn frame_due(&self, time: f64) -> bool {
-        time >= self.next_frame - FRAME_TIME_SLACK * self.interval || time >= self.end * (1.0 - 1e-12)
+        time >= self.next_frame - FRAME_TIME_SLACK * self.interval || crate::scheme::any::reaches_end(time, self.end)
     }
 
     /// Whether a step that ends at `time` writes a checkpoint.

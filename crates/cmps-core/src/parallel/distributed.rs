@@ -24,15 +24,13 @@ use cmps_hypre::{Options, Rows};
 use crate::analysis::diagnostics::Diagnostics;
 use crate::error::{Error, Result};
 use crate::model::particles::Particles;
-use crate::model::weight::LaplacianWeight;
 use crate::parallel::decomposition::Decomposition;
 use crate::parallel::halo::{Owned, overwrite, record_len, records};
 use crate::parallel::mpi::Mpi;
 use crate::scheme::Simulation;
 use crate::scheme::any::AnySimulation;
-use crate::scheme::operators::Stencil;
 use crate::scheme::partners::Partners;
-use crate::scheme::ppe::{PressureSolver, SolveParams, SolveReport};
+use crate::scheme::ppe::{Ppe, PressureSolver, SolveParams, SolveReport};
 
 /// The load imbalance (largest particle count over the mean, minus one) above which the ranks
 /// cut the domain again before a step: a tenth, a tenth of the run's time lost at most waiting
@@ -312,18 +310,9 @@ impl<const D: usize> Partners<D> for Peers<'_> {
         self.mpi.sum(&[n as u64])[0] as usize
     }
 
-    fn solve(
-        &self,
-        solver: &mut PressureSolver,
-        stencil: &Stencil<'_, D>,
-        free_surface: &[bool],
-        source: &[f64],
-        laplacian: &LaplacianWeight,
-        compressibility_term: f64,
-        params: &SolveParams,
-        pressure: &mut [f64],
-    ) -> SolveReport {
-        solver.assemble(stencil, free_surface, laplacian, compressibility_term);
+    fn solve(&self, solver: &mut PressureSolver, ppe: &Ppe<'_, D>, params: &SolveParams, pressure: &mut [f64]) -> SolveReport {
+        solver.assemble(ppe.stencil, ppe.free_surface, ppe.laplacian, ppe.compressibility_term);
+        let source = ppe.source;
         let owned = &self.layout.owned;
         // This rank's unknowns are rows first.. of the global system, in increasing id.
         let mut counts = vec![0.0; self.mpi.size()];

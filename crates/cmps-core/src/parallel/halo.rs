@@ -127,13 +127,13 @@ impl<const D: usize> Owned<D> {
     /// indexed by the rank that owns them now.
     pub fn take_leaving(&mut self, decomposition: &Decomposition<D>, rank: usize) -> Vec<Vec<f64>> {
         let mut outgoing = vec![Vec::new(); decomposition.ranks()];
-        let keep: Vec<bool> = self.particles.position.iter().map(|x| decomposition.owner(x) == rank).collect();
-        for (i, &stays) in keep.iter().enumerate() {
-            if !stays {
-                let owner = decomposition.owner(&self.particles.position[i]);
-                pack(&self.particles, self.id[i], i, &mut outgoing[owner]);
+        let owner: Vec<usize> = self.particles.position.iter().map(|x| decomposition.owner(x)).collect();
+        for (i, &o) in owner.iter().enumerate() {
+            if o != rank {
+                pack(&self.particles, self.id[i], i, &mut outgoing[o]);
             }
         }
+        let keep: Vec<bool> = owner.iter().map(|&o| o == rank).collect();
         self.particles.retain(&keep);
         let mut k = keep.iter();
         self.id.retain(|_| *k.next().unwrap_or(&true));
@@ -142,28 +142,27 @@ impl<const D: usize> Owned<D> {
 
     /// Adds the particles that arrived (one message per sending rank), keeping the ids sorted.
     pub fn receive(&mut self, incoming: &[Vec<f64>]) {
-        for message in incoming {
-            unpack(message, &mut self.particles, &mut self.id);
-        }
-        let order = sorted_order(&self.id);
-        self.particles = permuted(&self.particles, &order);
-        self.id = order.iter().map(|&k| self.id[k]).collect();
+        (*self, _) = std::mem::take(self).joined(incoming);
     }
 
     /// This rank's particles and the halo that arrived (one message per sending rank), sorted
     /// by global id.
     pub fn with_halo(&self, incoming: &[Vec<f64>]) -> Local<D> {
-        let mut all = self.clone();
-        let owned_count = all.id.len();
+        let owned_count = self.id.len();
+        let (all, order) = self.clone().joined(incoming);
+        Local { particles: all.particles, id: all.id, owned: order.iter().map(|&k| k < owned_count).collect() }
+    }
+
+    /// These particles and those of `incoming` (one message per sending rank), sorted by id,
+    /// with the order that sorted them: entry k is the index before sorting, these particles
+    /// first, then the messages' in turn.
+    fn joined(mut self, incoming: &[Vec<f64>]) -> (Self, Vec<usize>) {
         for message in incoming {
-            unpack(message, &mut all.particles, &mut all.id);
+            unpack(message, &mut self.particles, &mut self.id);
         }
-        let order = sorted_order(&all.id);
-        Local {
-            particles: permuted(&all.particles, &order),
-            id: order.iter().map(|&k| all.id[k]).collect(),
-            owned: order.iter().map(|&k| k < owned_count).collect(),
-        }
+        let order = sorted_order(&self.id);
+        let sorted = Self { particles: permuted(&self.particles, &order), id: order.iter().map(|&k| self.id[k]).collect() };
+        (sorted, order)
     }
 }
 

@@ -52,7 +52,7 @@ impl AnySimulation {
 
     /// Whether the simulated time has reached `time.end`.
     pub fn finished(&self) -> bool {
-        self.time() >= self.case().time.end * (1.0 - 1e-12)
+        reaches_end(self.time(), self.case().time.end)
     }
 
     pub fn time(&self) -> f64 {
@@ -146,6 +146,11 @@ impl AnySimulation {
     /// Whether the clock has reached `until` (capped at `time.end`), with the round-off slack of
     /// [`Simulation::run_until`]: the stopping test of a driver that steps by hand (Python).
     pub fn reached(&self, until: f64) -> bool {
-        self.time() >= until.min(self.case().time.end) * (1.0 - 1e-12)
+        reaches_end(self.time(), until.min(self.case().time.end))
     }
+}
+
+/// Whether a run at `time` has reached its `time.end`, within the round-off of summed steps.
+pub fn reaches_end(time: f64, end: f64) -> bool {
+    time >= end * (1.0 - 1e-12)
 }

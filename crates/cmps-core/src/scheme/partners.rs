@@ -15,10 +15,8 @@
 
 use std::borrow::Cow;
 
-use super::operators::Stencil;
-use super::ppe::{PressureSolver, SolveParams, SolveReport};
+use super::ppe::{Ppe, PressureSolver, SolveParams, SolveReport};
 use crate::model::particles::Particles;
-use crate::model::weight::LaplacianWeight;
 
 /// The other ranks of the run, as the step sees them.
 pub trait Partners<const D: usize> {
@@ -55,17 +53,7 @@ pub trait Partners<const D: usize> {
     /// The pressure of every particle from −⟨∇²p⟩ = b with `compressibility_term` on the
     /// diagonal: [`PressureSolver::solve`] on one process, one system over the ranks on several.
     #[allow(clippy::too_many_arguments)]
-    fn solve(
-        &self,
-        solver: &mut PressureSolver,
-        stencil: &Stencil<'_, D>,
-        free_surface: &[bool],
-        source: &[f64],
-        laplacian: &LaplacianWeight,
-        compressibility_term: f64,
-        params: &SolveParams,
-        pressure: &mut [f64],
-    ) -> SolveReport;
+    fn solve(&self, solver: &mut PressureSolver, ppe: &Ppe<'_, D>, params: &SolveParams, pressure: &mut [f64]) -> SolveReport;
 
     /// Keeps the particles of `keep` (the step removed the others), so that [`Self::owned`]
     /// still describes the particles held.
@@ -96,18 +84,8 @@ impl<const D: usize> Partners<D> for Alone {
         n
     }
 
-    fn solve(
-        &self,
-        solver: &mut PressureSolver,
-        stencil: &Stencil<'_, D>,
-        free_surface: &[bool],
-        source: &[f64],
-        laplacian: &LaplacianWeight,
-        compressibility_term: f64,
-        params: &SolveParams,
-        pressure: &mut [f64],
-    ) -> SolveReport {
-        solver.solve(stencil, free_surface, source, laplacian, compressibility_term, params, pressure)
+    fn solve(&self, solver: &mut PressureSolver, ppe: &Ppe<'_, D>, params: &SolveParams, pressure: &mut [f64]) -> SolveReport {
+        solver.solve(ppe, params, pressure)
     }
 
     fn retain(&mut self, _: &[bool]) {}

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use super::operators::stiffness::pressure_courant_step;
 use super::operators::{self, ShiftInput, SourceInput, Stencil};
 use super::partners::{Alone, Partners};
-use super::ppe::SolveReport;
+use super::ppe::{Ppe, SolveReport};
 use super::Simulation;
 use crate::analysis::diagnostics::{self, Diagnostics, EnergyBudget};
 use crate::error::{Error, Result};
@@ -185,8 +185,8 @@ impl<const D: usize> Simulation<D> {
         s.source.resize(n, 0.0);
         scheme.source.source(&SourceInput { stencil: &stencil, n_star: &s.n_star, velocity: &p.velocity, dt }, &mut s.source);
         let compressibility_term = density * scheme.compressibility / (dt * dt);
-        let laplacian = &scheme.laplacian;
-        let report = partners.solve(&mut self.solver, &stencil, &p.free_surface, &s.source, laplacian, compressibility_term, &scheme.solve, &mut p.pressure);
+        let ppe = Ppe { stencil: &stencil, free_surface: &p.free_surface, source: &s.source, laplacian: &scheme.laplacian, compressibility_term };
+        let report = partners.solve(&mut self.solver, &ppe, &scheme.solve, &mut p.pressure);
         if !report.converged && (scheme.on_failure == OnFailure::Fail || !report.residual.is_finite()) {
             return Err(Error::PpeNotConverged { step: self.step_count + 1, time: self.time + dt, iterations: report.iterations, residual: report.residual });
         }

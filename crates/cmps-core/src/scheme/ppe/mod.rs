@@ -84,6 +84,20 @@ pub struct NumberedRows {
     pub values: Vec<f64>,
 }
 
+/// The PPE of one instant, (−⟨∇²⟩ + c) p = b over the unknowns of `stencil`: every non-dummy
+/// particle not on the free surface.
+#[derive(Clone, Copy)]
+pub struct Ppe<'a, const D: usize> {
+    pub stencil: &'a Stencil<'a, D>,
+    pub free_surface: &'a [bool],
+    /// b at every particle.
+    pub source: &'a [f64],
+    /// The pair coefficient of ⟨∇²⟩.
+    pub laplacian: &'a LaplacianWeight,
+    /// c = ρα/Δt², the artificial compressibility (0 for none).
+    pub compressibility_term: f64,
+}
+
 /// Reusable storage of the pressure solve.
 #[derive(Default)]
 pub struct PressureSolver {
@@ -107,18 +121,9 @@ impl PressureSolver {
     /// Solves for the pressure of every particle: unknowns from the PPE, zero on the free surface
     /// and at dummy particles. `pressure` holds the warm start on entry.
     /// [`PressureSolver::assemble`] followed by [`PressureSolver::solve_assembled`].
-    pub fn solve<const D: usize>(
-        &mut self,
-        stencil: &Stencil<'_, D>,
-        free_surface: &[bool],
-        source: &[f64],
-        laplacian: &LaplacianWeight,
-        compressibility_term: f64,
-        params: &SolveParams,
-        pressure: &mut [f64],
-    ) -> SolveReport {
-        self.assemble(stencil, free_surface, laplacian, compressibility_term);
-        self.solve_assembled(source, params, pressure)
+    pub fn solve<const D: usize>(&mut self, ppe: &Ppe<'_, D>, params: &SolveParams, pressure: &mut [f64]) -> SolveReport {
+        self.assemble(ppe.stencil, ppe.free_surface, ppe.laplacian, ppe.compressibility_term);
+        self.solve_assembled(ppe.source, params, pressure)
     }
 
     /// Builds the matrix of the particles in `stencil` (unknowns: every non-dummy particle not
@@ -414,7 +419,7 @@ mod tests {
             let params = params(preconditioner);
             let mut solver = PressureSolver::default();
             let mut pressure = vec![0.0; position.len()];
-            let report = solver.solve(&stencil, &free_surface, &source, &LaplacianWeight::standard::<2>(&reference), 0.0, &params, &mut pressure);
+            let report = solver.solve(&Ppe { stencil: &stencil, free_surface: &free_surface, source: &source, laplacian: &LaplacianWeight::standard::<2>(&reference), compressibility_term: 0.0 }, &params, &mut pressure);
             assert!(report.converged, "{preconditioner:?}: {report:?}");
             assert_eq!(report.closed_clusters, 0);
             let m = report.unknowns;
@@ -474,7 +479,7 @@ mod tests {
         let source = vec![1.0; position.len()];
         for preconditioner in ALL {
             let mut pressure = vec![0.0; position.len()];
-            let report = PressureSolver::default().solve(&stencil, &free_surface, &source, &LaplacianWeight::standard::<2>(&reference), 0.0, &params(preconditioner), &mut pressure);
+            let report = PressureSolver::default().solve(&Ppe { stencil: &stencil, free_surface: &free_surface, source: &source, laplacian: &LaplacianWeight::standard::<2>(&reference), compressibility_term: 0.0 }, &params(preconditioner), &mut pressure);
             assert_eq!(report.closed_clusters, 1);
             assert!(report.converged && pressure.iter().all(|p| p.is_finite()), "{preconditioner:?}: {report:?}");
         }
@@ -496,7 +501,7 @@ mod tests {
         let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let source: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
         let mut pressure = vec![0.0; n];
-        let report = PressureSolver::default().solve(&stencil, &free_surface, &source, &LaplacianWeight::standard::<2>(&reference), 0.0, &params(Preconditioner::Ic0), &mut pressure);
+        let report = PressureSolver::default().solve(&Ppe { stencil: &stencil, free_surface: &free_surface, source: &source, laplacian: &LaplacianWeight::standard::<2>(&reference), compressibility_term: 0.0 }, &params(Preconditioner::Ic0), &mut pressure);
         assert!(report.converged && report.iterations == 1, "{report:?}");
     }
 
@@ -513,7 +518,7 @@ mod tests {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
             pool.install(|| {
                 let mut pressure = vec![0.0; position.len()];
-                let report = PressureSolver::default().solve(&stencil, &free_surface, &source, &LaplacianWeight::standard::<2>(&reference), 1.0, &params(preconditioner), &mut pressure);
+                let report = PressureSolver::default().solve(&Ppe { stencil: &stencil, free_surface: &free_surface, source: &source, laplacian: &LaplacianWeight::standard::<2>(&reference), compressibility_term: 1.0 }, &params(preconditioner), &mut pressure);
                 (report, pressure)
             })
         };
@@ -589,7 +594,7 @@ mod tests {
         let source: Vec<f64> = position.iter().map(|x| 1000.0 * (1.0 + x[0] - x[1])).collect();
         let solve = |preconditioner| {
             let mut pressure = vec![0.0; position.len()];
-            PressureSolver::default().solve(&stencil, &free_surface, &source, &LaplacianWeight::standard::<2>(&reference), 0.0, &params(preconditioner), &mut pressure)
+            PressureSolver::default().solve(&Ppe { stencil: &stencil, free_surface: &free_surface, source: &source, laplacian: &LaplacianWeight::standard::<2>(&reference), compressibility_term: 0.0 }, &params(preconditioner), &mut pressure)
         };
         let (ic0, amg) = (solve(Preconditioner::Ic0), solve(Preconditioner::Amg));
         println!("iterations: IC(0) {}, AMG {}", ic0.iterations, amg.iterations);
