@@ -131,8 +131,8 @@ impl<const D: usize> Shifting<D> for FickianShifting {
     fn shift(&mut self, input: &ShiftInput<'_, D>, displacement: &mut [Vector<D>], velocity_change: &mut [Vector<D>]) {
         let stencil = input.stencil;
         let (r_e, scale) = (self.reference.r_e, D as f64 / self.reference.n0);
-        let mut moment = vec![Vector::<D>::zeros(); stencil.len()];
-        stencil.sum_over_fluid(scale, &mut moment, |i, j, c: &mut Vector<D>| {
+        // The first moment of each neighbourhood, in `displacement` until it becomes δr there.
+        stencil.sum_over_fluid(scale, displacement, |i, j, c: &mut Vector<D>| {
             let r_ij = stencil.r_ij(i, j);
             let r2 = r_ij.norm_squared();
             let w_ij = w(r2.sqrt(), r_e);
@@ -140,14 +140,14 @@ impl<const D: usize> Shifting<D> for FickianShifting {
                 *c += r_ij * (w_ij / r2);
             }
         });
-        let (moment, a, l0, max_shift) = (&moment, self.coefficient, self.l0, MAX_SHIFT * self.l0);
+        let (a, l0, max_shift) = (self.coefficient, self.l0, MAX_SHIFT * self.l0);
         let near_surface = |i: usize| input.free_surface[i] || stencil.neighbours.of(i).iter().any(|&j| input.free_surface[j] && stencil.kind[j] == Kind::Fluid);
         displacement.par_iter_mut().enumerate().for_each(|(i, dr)| {
+            let c = *dr;
             *dr = Vector::<D>::zeros();
             if stencil.kind[i] != Kind::Fluid {
                 return;
             }
-            let c = moment[i];
             *dr = -c * (a * l0 * input.velocity[i].norm() * input.dt);
             if near_surface(i) && c.norm() > 0.0 {
                 let normal = -c / c.norm();
