@@ -221,3 +221,54 @@ fn the_impact_scenes_run_with_dynamic_stabilisation() {
     println!("| scene | scheme | max speed / free fall | largest pressure gain / ½MU² | largest DS gain / ½MU² |\n|---|---|---|---|---|");
     rows.iter().for_each(|r| println!("{r}"));
 }
+
+/// Largest fluid pressure ten steps after the intruder, over that of the same tank undisturbed:
+/// measured 2.0 (the hole the intruder leaves at the surface and the particle pushed 0.3 l0 into
+/// the wall disturb the still water), bound with a 50 % margin. Without the intruder's removal
+/// the first step diverges (a particle at 62 m/s).
+const AFTER_INTRUDER_PRESSURE: f64 = 3.0;
+
+/// A fluid particle between the layers of a tank's side wall, as one that sank into the wall's
+/// open top (the Lobovsky run at H/30 stalled on one, docs/robustness.md), is taken out at the
+/// end of its step and counted as removed, and the water's pressure is hydrostatic again; a fluid
+/// particle that overshoots the wall's surface by less than a spacing is left alone.
+#[test]
+fn a_fluid_particle_inside_a_tank_wall_is_taken_out() {
+    let scene = Scene { name: "still water with an intruder in its wall".into(), tank: [0.6, 0.5], boxes: vec![column(0.0, 0.0, 0.6, 0.3)], end: 0.02 };
+    let case = scene.case(L0, "mps", "laplacian", &[]);
+    let mut simulation = Simulation::<2>::new(&case).expect("the scene");
+    let p = &mut simulation.particles;
+    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == cmps_core::model::particles::Kind::Fluid).collect();
+    let top = *fluid.iter().max_by(|&&a, &&b| (p.position[a][1] - (p.position[a][0] - 0.3).abs()).total_cmp(&(p.position[b][1] - (p.position[b][0] - 0.3).abs()))).expect("water");
+    let first_layer = *fluid.iter().find(|&&i| p.position[i][0] < L0 && (p.position[i][1] - 0.15).abs() < L0).expect("a particle at the left wall");
+    // Just past the depth at which a particle is taken out, between the wall layer (l0/2 behind
+    // the surface) and the first dummy layer (3l0/2), halfway between their rows: where a
+    // particle sinking into the wall crosses it.
+    p.position[top] = vector_2(-1.2 * L0, 0.1 + 0.5 * L0);
+    // l0/2 out in front of the surface, moved to 0.3 l0 behind it, halfway between the wall
+    // layer's particles (0.54 l0 from the nearest).
+    p.position[first_layer] = vector_2(-0.3 * L0, p.position[first_layer][1] + 0.5 * L0);
+    let count = p.fluid_count();
+    simulation.step().expect("the step with the intruder");
+    assert_eq!(simulation.diagnostics().removed_particles, 1, "the intruder, and only it, is removed");
+    assert_eq!(simulation.particles.fluid_count(), count - 1);
+    for _ in 0..10 {
+        simulation.step().expect("the steps after");
+    }
+    // The same tank, undisturbed, over the same steps.
+    let mut undisturbed = Simulation::<2>::new(&case).expect("the scene");
+    for _ in 0..11 {
+        undisturbed.step().expect("the undisturbed steps");
+    }
+    let largest = |s: &Simulation<2>| {
+        let p = &s.particles;
+        (0..p.len()).filter(|&i| p.kind[i] == cmps_core::model::particles::Kind::Fluid).map(|i| p.pressure[i]).fold(0.0, f64::max)
+    };
+    let (worst, reference) = (largest(&simulation), largest(&undisturbed));
+    println!("largest fluid pressure after the intruder: {:.3} ρgh, undisturbed {:.3} ρgh", worst / (1000.0 * G * 0.3), reference / (1000.0 * G * 0.3));
+    assert!(worst < AFTER_INTRUDER_PRESSURE * reference, "largest fluid pressure {worst:.1} Pa against the undisturbed tank's {reference:.1} Pa");
+}
+
+fn vector_2(x: f64, y: f64) -> cmps_core::model::particles::Vector<2> {
+    cmps_core::model::particles::Vector::<2>::new(x, y)
+}

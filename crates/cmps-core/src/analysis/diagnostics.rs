@@ -156,7 +156,7 @@ const FIELDS: [Field; 19] = [
     Field::real("time", "Simulated time after the step [s].", |d| d.time),
     Field::real("dt", "Time step taken [s] (0 for the initial state).", |d| d.dt),
     Field::integer("fluid_particles", "Fluid particles in the domain.", |d| d.fluid_particles as u64),
-    Field::integer("removed_particles", "Fluid particles removed so far (left the domain).", |d| d.removed_particles as u64),
+    Field::integer("removed_particles", "Fluid particles removed so far (left the domain, or got into a resting tank's wall or box).", |d| d.removed_particles as u64),
     Field {
         name: "momentum",
         doc: "Linear momentum G = Σ mᵢuᵢ of the fluid [kg m/s], one entry per axis.",

@@ -14,6 +14,7 @@ use crate::scheme::ppe::{PressureSolver, SolveReport};
 use crate::scheme::Scheme;
 use crate::setup::case::Case;
 use crate::setup::geometry;
+use crate::setup::solids::Solids;
 use crate::setup::wavemaker::Wavemaker;
 
 /// Per-step scratch arrays, kept between steps so the loop does not allocate.
@@ -61,6 +62,8 @@ pub struct Simulation<const D: usize> {
     /// Each wavemaker with the indices of the particles of its wall. Boundary particles come
     /// first and are never removed, so these indices stay valid.
     pub(super) wavemakers: Vec<(Wavemaker, Vec<usize>)>,
+    /// The resting tanks and boxes, whose insides no fluid particle may stay in.
+    pub(super) solids: Solids<D>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -106,6 +109,7 @@ impl<const D: usize> Simulation<D> {
             scratch: Scratch::default(),
             particles: Particles::default(),
             wavemakers,
+            solids: Solids::of(case),
         };
         particles.number_density = simulation.number_density_of(&particles);
         simulation.particles = particles;

@@ -120,7 +120,7 @@ impl<const D: usize> Simulation<D> {
     fn advance(&mut self, dt: f64, partners: &impl Partners<D>) -> Result<Attempt> {
         let n = self.particles.len();
         let potential_gravity = self.potential_gravity();
-        let Self { particles: p, scratch: s, space, scheme, .. } = self;
+        let Self { particles: p, scratch: s, space, scheme, solids, .. } = self;
         let cutoff = scheme.cutoff;
         let owned = partners.owned();
         s.velocity_change.resize(n, Vector::<D>::zeros());
@@ -171,11 +171,13 @@ impl<const D: usize> Simulation<D> {
             scheme.references.number_density.r_e,
             &mut s.n_star,
         );
-        // 6. Free surface: n* < β n0 (Dirichlet p = 0).
+        // 6. Free surface: n* < β n0 (Dirichlet p = 0); so is a fluid particle inside a resting
+        // tank's wall or box, whose number density there is no water's ([`crate::setup::solids`]):
+        // it carries no pressure, and the step's end takes it out if it is still inside.
         let n0 = scheme.references.number_density.n0;
         let beta = scheme.surface_threshold;
         for i in 0..n {
-            p.free_surface[i] = p.kind[i] != Kind::Dummy && s.n_star[i] < beta * n0;
+            p.free_surface[i] = p.kind[i] != Kind::Dummy && (s.n_star[i] < beta * n0 || (p.kind[i] == Kind::Fluid && solids.contain(&p.position[i])));
         }
         p.number_density.copy_from_slice(&s.n_star);
         partners.refresh(p);
@@ -248,6 +250,14 @@ impl<const D: usize> Simulation<D> {
         }
         s.keep.clear();
         s.keep.extend(p.position.iter_mut().map(|x| space.wrap(x)));
+        // A fluid particle inside a resting tank's wall or box has left the fluid as one out
+        // of the domain has ([`crate::setup::solids`]).
+        if !self.solids.is_empty() {
+            let solids = &self.solids;
+            s.keep.par_iter_mut().zip(p.position.par_iter()).zip(p.kind.par_iter()).for_each(|((keep, x), kind)| {
+                *keep &= *kind != Kind::Fluid || !solids.contain(x);
+            });
+        }
         let owns = |i: usize| partners.owned().is_none_or(|owned| owned[i]);
         let leaving = partners.count((0..n).filter(|&i| !s.keep[i] && owns(i)).count());
         if let Some(i) = (0..n).find(|&i| !s.keep[i] && p.kind[i] != Kind::Fluid) {
