@@ -15,14 +15,20 @@ use super::operators::{
 };
 use crate::setup::case::{Method, Problem};
 
+/// What is wrong with an operator's parameters among `[method]`'s, as (key, message).
+type Problems = fn(&toml::Table) -> Vec<(String, String)>;
+
+/// Builds an operator from `[method]`'s parameters.
+type Build<T> = Box<dyn Fn(&toml::Table, &Context) -> Box<T>>;
+
 /// One operator of a stage, producing a `Box<T>`.
 pub struct Entry<T: ?Sized> {
     pub name: &'static str,
     /// Its parameters' defaults, keyed as in `[method]`.
     pub defaults: fn() -> toml::Table,
     /// What is wrong with its parameters among `parameters`, as (key in `[method]`, message).
-    problems: fn(&toml::Table) -> Vec<(String, String)>,
-    build: Box<dyn Fn(&toml::Table, &Context) -> Box<T>>,
+    problems: Problems,
+    build: Build<T>,
 }
 
 impl<T: ?Sized + 'static> Entry<T> {
@@ -110,7 +116,7 @@ struct Stage {
     key: &'static str,
     chosen: String,
     /// (name, defaults, problems) of each operator.
-    operators: Vec<(&'static str, toml::Table, fn(&toml::Table) -> Vec<(String, String)>)>,
+    operators: Vec<(&'static str, toml::Table, Problems)>,
 }
 
 fn stage<T: ?Sized>(key: &'static str, chosen: &str, entries: Vec<Entry<T>>) -> Stage {

@@ -98,7 +98,7 @@ class StepReport:
         """Fluid particles in the domain."""
     @property
     def removed_particles(self) -> int:
-        """Fluid particles removed so far (left the domain)."""
+        """Fluid particles removed so far (left the domain, or got into a resting tank's wall or box)."""
     @property
     def momentum(self) -> Tuple[float, ...]:
         """Linear momentum G = Σ mᵢuᵢ of the fluid [kg m/s], one entry per axis."""

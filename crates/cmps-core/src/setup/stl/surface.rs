@@ -269,6 +269,7 @@ impl Surface {
         for (&piece_volume, (low, high)) in volumes.iter().zip(&boxes) {
             let extent = high - low;
             // Negated, so that a volume that is not a number is flat too.
+            #[allow(clippy::neg_cmp_op_on_partial_ord)]
             if !(piece_volume.abs() > FLAT_VOLUME * extent.x * extent.y * extent.z) {
                 return Err(SurfaceError::Flat { volume: piece_volume });
             }
