@@ -11,6 +11,7 @@
 //! (Courant 0.2 allows it), where a 1.5 m wide column dropped 2.5 cm explodes as the 0.01 m
 //! scene did at 10⁻³ s: the spring's ωΔt grows like √Δt/l0. docs/robustness.md has the table.
 
+use cmps_core::model::particles::{Kind, Vector};
 use cmps_core::setup::case::Case;
 use cmps_core::scheme::Simulation;
 use cmps_core::Error;
@@ -238,16 +239,17 @@ fn a_fluid_particle_inside_a_tank_wall_is_taken_out() {
     let case = scene.case(L0, "mps", "laplacian", &[]);
     let mut simulation = Simulation::<2>::new(&case).expect("the scene");
     let p = &mut simulation.particles;
-    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == cmps_core::model::particles::Kind::Fluid).collect();
-    let top = *fluid.iter().max_by(|&&a, &&b| (p.position[a][1] - (p.position[a][0] - 0.3).abs()).total_cmp(&(p.position[b][1] - (p.position[b][0] - 0.3).abs()))).expect("water");
+    let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).collect();
+    // A particle of the surface's middle, whose removal the still water feels least.
+    let top = *fluid.iter().filter(|&&i| (p.position[i][0] - 0.3).abs() < L0).max_by(|&&a, &&b| p.position[a][1].total_cmp(&p.position[b][1])).expect("water");
     let first_layer = *fluid.iter().find(|&&i| p.position[i][0] < L0 && (p.position[i][1] - 0.15).abs() < L0).expect("a particle at the left wall");
     // Just past the depth at which a particle is taken out, between the wall layer (l0/2 behind
     // the surface) and the first dummy layer (3l0/2), halfway between their rows: where a
     // particle sinking into the wall crosses it.
-    p.position[top] = vector_2(-1.2 * L0, 0.1 + 0.5 * L0);
+    p.position[top] = Vector::<2>::new(-1.2 * L0, 0.1 + 0.5 * L0);
     // l0/2 out in front of the surface, moved to 0.3 l0 behind it, halfway between the wall
     // layer's particles (0.54 l0 from the nearest).
-    p.position[first_layer] = vector_2(-0.3 * L0, p.position[first_layer][1] + 0.5 * L0);
+    p.position[first_layer] = Vector::<2>::new(-0.3 * L0, p.position[first_layer][1] + 0.5 * L0);
     let count = p.fluid_count();
     simulation.step().expect("the step with the intruder");
     assert_eq!(simulation.diagnostics().removed_particles, 1, "the intruder, and only it, is removed");
@@ -262,13 +264,9 @@ fn a_fluid_particle_inside_a_tank_wall_is_taken_out() {
     }
     let largest = |s: &Simulation<2>| {
         let p = &s.particles;
-        (0..p.len()).filter(|&i| p.kind[i] == cmps_core::model::particles::Kind::Fluid).map(|i| p.pressure[i]).fold(0.0, f64::max)
+        (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid).map(|i| p.pressure[i]).fold(0.0, f64::max)
     };
     let (worst, reference) = (largest(&simulation), largest(&undisturbed));
     println!("largest fluid pressure after the intruder: {:.3} ρgh, undisturbed {:.3} ρgh", worst / (1000.0 * G * 0.3), reference / (1000.0 * G * 0.3));
     assert!(worst < AFTER_INTRUDER_PRESSURE * reference, "largest fluid pressure {worst:.1} Pa against the undisturbed tank's {reference:.1} Pa");
-}
-
-fn vector_2(x: f64, y: f64) -> cmps_core::model::particles::Vector<2> {
-    cmps_core::model::particles::Vector::<2>::new(x, y)
 }

@@ -132,6 +132,11 @@ mod tests {
     /// Relative round-off of sums of a few dozen terms of size |A|.
     const ROUND_OFF: f64 = 1e-12;
 
+    /// Random velocities in [−1, 1]² m/s for `n` particles.
+    fn random_velocity(n: usize, rng: &mut ChaCha8Rng) -> Vec<Vector<2>> {
+        (0..n).map(|_| Vector::<2>::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))).collect()
+    }
+
     /// A 15 × 15 lattice, each point moved by up to `jitter`·l0, and its neighbours.
     fn cloud(jitter: f64, seed: u64) -> (Vec<Vector<2>>, Space<2>, NeighbourList, LatticeReference) {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -181,8 +186,7 @@ mod tests {
         let (position, space, neighbours, reference) = cloud(0.2, 7);
         let kind = vec![Kind::Fluid; position.len()];
         let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
-        let mut rng = ChaCha8Rng::seed_from_u64(8);
-        let velocity: Vec<Vector<2>> = position.iter().map(|_| Vector::<2>::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))).collect();
+        let velocity = random_velocity(position.len(), &mut ChaCha8Rng::seed_from_u64(8));
         let mut n_star = vec![0.0; position.len()];
         number_density(&stencil, reference.r_e, &mut n_star);
         let references = References { number_density: reference, gradient: reference, laplacian: reference };
@@ -209,7 +213,7 @@ mod tests {
         let stencil = Stencil { position: &position, kind: &kind, neighbours: &neighbours, space: &space, owned: None };
         let mut rng = ChaCha8Rng::seed_from_u64(6);
         let pressure: Vec<f64> = position.iter().map(|_| rng.random_range(0.0..1.0)).collect();
-        let velocity: Vec<Vector<2>> = position.iter().map(|_| Vector::<2>::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))).collect();
+        let velocity = random_velocity(position.len(), &mut rng);
         let mut grad = vec![Vector::<2>::zeros(); position.len()];
         Cmps::at(CmpsReference::Zero, reference).gradient(&stencil, &pressure, &mut grad);
         let mut div = vec![0.0; position.len()];
